@@ -1,0 +1,314 @@
+"""The command-line layer shared by every creaselab command.
+
+Implements the contract of ``shared/CONVENTIONS.md``:
+
+* ``--json`` prints exactly one JSON object on stdout; logs and progress go to
+  stderr;
+* ``--out DIR`` writes files there (created if missing, never overwriting an input
+  nor a file creaselab did not write);
+* exit codes 0 (success), 2 (bad input), 3 (no trustworthy result); on any
+  non-zero exit one ``error:`` line on stderr, no traceback unless ``--debug``, and
+  with ``--json`` the object ``{"error": "...", "exit_code": N}`` on stdout.
+
+A command is a function ``handler(args, out) -> dict`` run by :func:`run`; it
+raises :class:`InputError` or :class:`AnalysisError` to fail.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+
+from .results import atomic_write_bytes, atomic_write_text, dumps
+
+__all__ = [
+    "CommandError",
+    "InputError",
+    "AnalysisError",
+    "ArgumentParser",
+    "OutputDir",
+    "make_parser",
+    "run",
+    "add_pattern_args",
+    "positive_float",
+    "positive_int",
+]
+
+EXIT_OK, EXIT_INPUT, EXIT_ANALYSIS = 0, 2, 3
+MANIFEST = ".creaselab-manifest.json"
+log = logging.getLogger("creaselab")
+
+
+class CommandError(Exception):
+    """A failure reported to the user as an ``error:`` line."""
+
+    exit_code = EXIT_ANALYSIS
+
+
+class InputError(CommandError):
+    """Bad input: unreadable file, wrong format, invalid flag value (exit 2)."""
+
+    exit_code = EXIT_INPUT
+
+
+class AnalysisError(CommandError):
+    """The analysis ran but gave no trustworthy result (exit 3)."""
+
+    exit_code = EXIT_ANALYSIS
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse that raises :class:`InputError` instead of printing usage and exiting."""
+
+    def error(self, message):  # noqa: D102 - argparse API
+        raise InputError(f"{message} (see {self.prog} --help)")
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite positive number, got {text!r}")
+    return v
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return v
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite number."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return v
+
+
+def make_parser(prog: str, description: str) -> ArgumentParser:
+    """A parser with the flags every command shares (--json, --out, --debug, --quiet)."""
+    p = ArgumentParser(prog=prog, description=description)
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", type=Path, help="write result files into DIR")
+    p.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
+    p.add_argument("--quiet", action="store_true", help="only errors on stderr")
+    return p
+
+
+def add_pattern_args(p: argparse.ArgumentParser, required: bool = False) -> None:
+    """The pattern flags --N --l-mm --w-mm --t-mm (``shared/CONVENTIONS.md``)."""
+    p.add_argument("--N", type=positive_int, required=required, help="number of transverse creases")
+    p.add_argument("--l-mm", type=positive_float, required=required, help="face length l, mm")
+    p.add_argument("--w-mm", type=positive_float, required=required, help="face width w, mm")
+    p.add_argument("--t-mm", type=positive_float, default=0.1, help="sheet thickness, mm (0.1)")
+
+
+class OutputDir:
+    """The ``--out`` folder: created on demand; refuses to overwrite inputs or
+    files that creaselab did not write there (a manifest lists the files it wrote).
+
+    Parameters
+    ----------
+    path : Path or None
+        None disables writing (every write is then a no-op returning None).
+    inputs : iterable of path
+        Files that must never be overwritten.
+    """
+
+    def __init__(self, path: Path | None, inputs: Iterable = ()):
+        self.root = None if path is None else Path(path)
+        self._inputs = {self._key(p) for p in inputs}
+        self._written: list[str] = []
+        if self.root is not None:
+            if self.root.exists() and not self.root.is_dir():
+                raise InputError(f"--out {self.root} exists and is not a folder")
+            if self._key(self.root) in self._inputs:
+                raise InputError(f"--out {self.root} is an input")
+            try:
+                self.root.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise InputError(f"cannot create --out folder {self.root}: {exc.strerror}") from None
+            if not os.access(self.root, os.W_OK | os.X_OK):
+                raise InputError(f"--out folder {self.root} is not writable")
+            self._owned = set(self._read_manifest())
+
+    @staticmethod
+    def _key(p) -> str:
+        return os.path.realpath(os.fspath(p))
+
+    def _read_manifest(self) -> list[str]:
+        try:
+            data = json.loads((self.root / MANIFEST).read_text())
+            return [str(x) for x in data.get("files", [])]
+        except (OSError, ValueError, AttributeError):
+            return []
+
+    def path(self, name: str) -> Path | None:
+        """Checked destination path of an output file (None without --out)."""
+        if self.root is None:
+            return None
+        if os.sep in name or name.startswith("."):
+            raise ValueError(f"output names are plain file names, got {name!r}")
+        dest = self.root / name
+        if self._key(dest) in self._inputs:
+            raise InputError(f"refusing to overwrite the input {dest}; choose another --out")
+        if dest.exists() and name not in self._owned:
+            raise InputError(
+                f"{dest} exists and was not written by creaselab; choose another --out or move it"
+            )
+        return dest
+
+    def _record(self, name: str) -> None:
+        self._written.append(name)
+        self._owned.add(name)
+        try:
+            atomic_write_text(self.root / MANIFEST, json.dumps({"files": sorted(self._owned)}, indent=1))
+        except OSError as exc:
+            raise CommandError(f"cannot write into {self.root}: {exc.strerror}") from None
+
+    def write_bytes(self, name: str, data: bytes) -> Path | None:
+        """Write a file atomically; returns its path (None without --out)."""
+        dest = self.path(name)
+        if dest is None:
+            return None
+        try:
+            atomic_write_bytes(dest, data)
+        except OSError as exc:
+            raise CommandError(f"cannot write {dest}: {exc.strerror}") from None
+        self._record(name)
+        return dest
+
+    def write_text(self, name: str, text: str) -> Path | None:
+        """Write a text file atomically."""
+        return self.write_bytes(name, text.encode("utf-8"))
+
+    def write_json(self, name: str, obj) -> Path | None:
+        """Write a result object as JSON atomically."""
+        return self.write_text(name, dumps(obj) + "\n")
+
+    def write_with(self, name: str, writer: Callable[[Path], None], suffix: str | None = None) -> Path | None:
+        """Let ``writer(tmp_path)`` write a file (e.g. matplotlib, open3d), then
+        rename it into place atomically."""
+        dest = self.path(name)
+        if dest is None:
+            return None
+        suffix = suffix if suffix is not None else dest.suffix
+        tmp = dest.with_name(f".{dest.stem}.partial{suffix}")
+        try:
+            writer(tmp)
+            os.replace(tmp, dest)
+        except OSError as exc:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+            raise CommandError(f"cannot write {dest}: {exc.strerror or exc}") from None
+        self._record(name)
+        return dest
+
+    @property
+    def written(self) -> list[str]:
+        """Names written by this run."""
+        return list(self._written)
+
+
+def _setup_logging(debug: bool, quiet: bool) -> None:
+    level = logging.DEBUG if debug else (logging.ERROR if quiet else logging.INFO)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    root = logging.getLogger("creaselab")
+    root.handlers[:] = [handler]
+    root.setLevel(level)
+    root.propagate = False
+
+
+def _summary(result: dict) -> str:
+    lines = []
+    for k, v in result.items():
+        if isinstance(v, (list, dict)) and len(json.dumps(v, default=str)) > 100:
+            v = f"<{type(v).__name__} of {len(v)}>"
+        lines.append(f"{k}: {v}")
+    return "\n".join(lines)
+
+
+def run(
+    parser: argparse.ArgumentParser,
+    handler: Callable[[argparse.Namespace, OutputDir], dict],
+    argv: Sequence[str] | None = None,
+    inputs: Callable[[argparse.Namespace], Iterable] = lambda a: (),
+) -> int:
+    """Parse arguments, run a command, report per the conventions; return the exit code.
+
+    Parameters
+    ----------
+    parser : ArgumentParser
+        From :func:`make_parser`.
+    handler : callable
+        ``handler(args, out) -> dict``: the JSON result.  It raises InputError
+        (exit 2) or AnalysisError (exit 3).
+    argv : list of str, optional
+    inputs : callable
+        ``inputs(args)`` lists input paths that ``--out`` must never overwrite.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    want_json = "--json" in argv
+    debug = "--debug" in argv
+    t0 = time.perf_counter()
+    try:
+        args = parser.parse_args(argv)
+        _setup_logging(args.debug, args.quiet)
+        out = OutputDir(getattr(args, "out", None), inputs(args))
+        result = handler(args, out)
+        result.setdefault("elapsed_s", time.perf_counter() - t0)
+        text = dumps(result) if want_json else _summary(result)
+        sys.stdout.write(text + "\n")
+        sys.stdout.flush()
+        return EXIT_OK
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0) if isinstance(exc.code, int) else 0
+    except CommandError as exc:
+        if debug:
+            import traceback
+
+            traceback.print_exc()
+        return _fail(str(exc), exc.exit_code, want_json)
+    except KeyboardInterrupt:
+        return _fail("interrupted", 130, want_json)
+    except MemoryError:
+        return _fail("out of memory: try a smaller input or a coarser setting", EXIT_ANALYSIS, want_json)
+    except Exception as exc:  # noqa: BLE001 - the contract forbids tracebacks
+        if debug:
+            raise
+        return _fail(
+            f"internal error ({type(exc).__name__}: {exc}); rerun with --debug and report it",
+            EXIT_ANALYSIS,
+            want_json,
+        )
+
+
+def _fail(message: str, code: int, want_json: bool) -> int:
+    message = " ".join(str(message).split())
+    sys.stderr.write(f"error: {message}\n")
+    sys.stderr.flush()
+    if want_json:
+        sys.stdout.write(json.dumps({"error": message, "exit_code": code}) + "\n")
+        sys.stdout.flush()
+    return code

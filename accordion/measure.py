@@ -1,0 +1,251 @@
+"""The paper's measurement of a crease curve, shared by photo/, scan/ and sim/.
+
+"To recover the corresponding radius of curvature R, we measured the radius of the
+best fitting arc to the projection of the central crease on a plane": points ->
+SVD plane (3D input) -> geometric circle fit -> R, curvature and interval; plus
+the vertices, their turning angles, the circle through the vertices (R_vertex) and
+Eq. 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .circle import CircleFit, fit_circle
+from .plane import Plane, fit_plane
+from .polyline import Segmentation, detect_vertices, kappa_discrete
+
+__all__ = ["CreaseMeasurement", "measure_crease"]
+
+
+@dataclass(frozen=True)
+class CreaseMeasurement:
+    """Everything measured on one crease curve, in the units of the input points.
+
+    Attributes
+    ----------
+    success : bool
+    message : str
+    fit : CircleFit
+        Dense best-fit circle (the paper's R).
+    curvature : float
+        Signed 1/R: positive when the centre lies on the side of ``towards`` (for a
+        crease: towards the free edges, so an arch is positive).
+    curvature_ci95 : (2,) tuple of float
+        Signed 95% interval of ``curvature``.
+    R : float
+        1/|curvature|; inf for a straight crease.
+    R_ci95 : (2,) tuple of float
+        95% interval of R; the upper end is inf when straight is not excluded.
+    vertex_fit : CircleFit or None
+        Circle through the detected vertices (R_vertex), None with < 3 vertices.
+    segmentation : Segmentation or None
+        The straight pieces and vertices, None when the curve is too short.
+    turning_angles : (n_v,) float ndarray, radians
+        Signed like ``curvature``.
+    turning_angle_std : (n_v,) float ndarray, radians
+    kappa_discrete : float or None
+        Eq. 1, 1/(unit of w); None without N and w.
+    plane : Plane or None
+        SVD plane of 3D input, None for 2D input.
+    points_2d : (n, 2) float ndarray
+        The points in the plane frame (the input itself for 2D input).
+    towards_2d : (2,) float ndarray
+        The sign reference direction in the plane frame.
+    warnings : tuple of str
+    """
+
+    success: bool
+    message: str
+    fit: CircleFit
+    curvature: float = math.nan
+    curvature_ci95: tuple = (math.nan, math.nan)
+    R: float = math.nan
+    R_ci95: tuple = (math.nan, math.nan)
+    vertex_fit: CircleFit | None = None
+    segmentation: Segmentation | None = None
+    turning_angles: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    turning_angle_std: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    kappa_discrete: float | None = None
+    plane: Plane | None = None
+    points_2d: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    towards_2d: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+    warnings: tuple = ()
+
+    def __bool__(self) -> bool:
+        return bool(self.success)
+
+    @property
+    def R_vertex(self) -> float | None:
+        """Radius of the circle through the vertices, or None."""
+        return None if self.vertex_fit is None or not self.vertex_fit else self.vertex_fit.radius
+
+    @property
+    def vertices_2d(self) -> np.ndarray:
+        """(n_v, 2) vertices in the plane frame."""
+        if self.segmentation is None:
+            return np.zeros((0, 2))
+        return self.segmentation.vertices
+
+    def to_dict(self, unit: str = "mm", scale: float = 1.0) -> dict:
+        """JSON-ready numbers with keys named for ``unit`` (``shared/CONVENTIONS.md``).
+
+        Parameters
+        ----------
+        unit : str
+            Suffix of length keys ('mm', 'px').
+        scale : float
+            Factor from input units to ``unit`` (e.g. 1 / px_per_mm).
+        """
+        f = self.fit
+        ci = self.R_ci95
+        cci = self.curvature_ci95
+        rv = self.R_vertex
+        d = {
+            f"R_{unit}": self.R * scale if self.success else None,
+            f"R_{unit}_ci95": [ci[0] * scale, ci[1] * scale] if self.success else None,
+            f"curvature_per_{unit}": self.curvature / scale if self.success else None,
+            f"curvature_per_{unit}_ci95": [cci[0] / scale, cci[1] / scale] if self.success else None,
+            f"R_vertex_{unit}": None if rv is None else rv * scale,
+            f"fit_rms_{unit}": f.rms * scale if self.success else None,
+            "arc_angle_deg": f.arc_angle_deg if self.success else None,
+            "n_vertices": int(len(self.turning_angles)),
+            "turning_angles_deg": np.degrees(self.turning_angles).tolist(),
+            "turning_angle_std_deg": np.degrees(self.turning_angle_std).tolist(),
+            "kappa_discrete_per_mm": self.kappa_discrete,
+        }
+        return d
+
+    def to_input_frame(self, uv: np.ndarray) -> np.ndarray:
+        """Map plane-frame points back to the input frame ((n, 3) for 3D input)."""
+        uv = np.asarray(uv, dtype=float).reshape(-1, 2)
+        return uv if self.plane is None else self.plane.lift(uv)
+
+
+def measure_crease(
+    points: np.ndarray,
+    *,
+    N: int | None = None,
+    w: float | None = None,
+    towards: np.ndarray | None = None,
+    robust: str | None = None,
+    detect: bool = True,
+    seed: int = 0,
+) -> CreaseMeasurement:
+    """Measure R, curvature, vertices and Eq. 1 on an ordered crease curve.
+
+    Parameters
+    ----------
+    points : (n, 2) or (n, 3) float ndarray
+        Densely sampled points of the crease, ordered from one end to the other,
+        in any length unit (px, mm).
+    N : int, optional
+        Number of vertices (transverse creases).  Known: exactly N kinks are fitted.
+        Unknown: the count is chosen from the data.
+    w : float, optional
+        Face width in mm; with N it gives ``kappa_discrete`` in 1/mm.
+    towards : (2,) or (3,) float ndarray, optional
+        Direction from the crease towards the sheet's free edges (in the input
+        frame); it fixes the sign of the curvature and turning angles.  Default:
+        towards the fitted centre (curvature >= 0).
+    robust : {None, 'ransac', 'cauchy'}
+        Passed to :func:`fit_circle`.
+    detect : bool
+        Detect vertices (set False for a smooth curve).
+    seed : int
+
+    Returns
+    -------
+    CreaseMeasurement
+        Falsy, with a message, when the circle fit fails.
+    """
+    X = np.asarray(points, dtype=float)
+    if X.ndim != 2 or X.shape[1] not in (2, 3):
+        raise ValueError(f"points must be (n, 2) or (n, 3), got shape {X.shape}")
+    if X.shape[0] < 3:
+        msg = f"too few crease points ({X.shape[0]})"
+        return CreaseMeasurement(False, msg, CircleFit(False, msg))
+    if not np.all(np.isfinite(X)):
+        return CreaseMeasurement(False, "crease points contain NaN or inf", CircleFit(False, "non-finite"))
+    warnings: list[str] = []
+    plane = None
+    if X.shape[1] == 3:
+        try:
+            plane = fit_plane(X)
+        except ValueError:
+            plane = None
+        if plane is None:
+            # Exactly straight 3D crease: any plane through it; curvature 0.
+            d = X[-1] - X[0]
+            d = d / np.linalg.norm(d)
+            helper = np.eye(3)[np.argmin(np.abs(d))]
+            n = np.cross(d, helper)
+            n /= np.linalg.norm(n)
+            c = X.mean(axis=0)
+            plane = Plane(c, n, np.vstack([d, np.cross(n, d)]), np.zeros(3), 0.0)
+        U = plane.project(X)
+        t2 = None if towards is None else np.asarray(towards, float) @ plane.basis.T
+        span = float(np.linalg.norm(X.max(axis=0) - X.min(axis=0)))
+        if plane.rms > 0.05 * span:
+            warnings.append(
+                f"the crease is far from planar (rms {plane.rms:.3g} off its best plane over a span "
+                f"of {span:.3g}): the projected R may mislead"
+            )
+    else:
+        U = X
+        t2 = None if towards is None else np.asarray(towards, float)
+    if t2 is not None and (t2.shape != (2,) or not np.all(np.isfinite(t2)) or not np.any(t2)):
+        raise ValueError("towards must be a finite non-zero direction of the points' dimension")
+
+    fit = fit_circle(U, robust=robust, seed=seed)
+    if not fit:
+        return CreaseMeasurement(False, f"circle fit failed: {fit.message}", fit, plane=plane, points_2d=U)
+    warnings.extend(fit.warnings)
+    if t2 is None:
+        t2 = fit.normal * (1.0 if fit.k >= 0 else -1.0)
+    curv = fit.signed_curvature(t2)
+    curv_ci = fit.signed_curvature_ci95(t2)
+    R = fit.radius
+    R_ci = fit.radius_ci95
+
+    seg = None
+    theta = np.zeros(0)
+    theta_std = np.zeros(0)
+    vfit = None
+    if detect:
+        try:
+            seg = detect_vertices(U, n_vertices=N)
+        except ValueError as exc:
+            warnings.append(f"no vertices detected: {exc}")
+        if seg is not None:
+            chord = U[-1] - U[0]
+            left = np.array([-chord[1], chord[0]])
+            orient = 1.0 if left @ t2 >= 0 else -1.0
+            theta = orient * seg.turning_angles
+            theta_std = seg.turning_angle_std
+            if len(seg.vertices) >= 3:
+                vfit = fit_circle(seg.vertices)
+    kappa = None
+    if N is not None and w is not None and seg is not None and len(theta) == N:
+        kappa = kappa_discrete(theta, N, w)
+    return CreaseMeasurement(
+        success=True,
+        message="ok",
+        fit=fit,
+        curvature=curv,
+        curvature_ci95=curv_ci,
+        R=R,
+        R_ci95=R_ci,
+        vertex_fit=vfit,
+        segmentation=seg,
+        turning_angles=theta,
+        turning_angle_std=theta_std,
+        kappa_discrete=kappa,
+        plane=plane,
+        points_2d=U,
+        towards_2d=t2,
+        warnings=tuple(warnings),
+    )

@@ -1,0 +1,367 @@
+"""Polylines: arc length, resampling, kinks (vertices), turning angles and Eq. 1.
+
+The central crease of a folded accordion is a chain of N+1 straight segments joined
+at N vertices, each turning by an angle dtheta_i.  Knowing N, the optimal
+partition of the ordered points into exactly N+1 straight pieces (dynamic
+programming over total-least-squares line costs) recovers the turning angles to
+0.24 deg RMS at 0.25 px noise, where Douglas-Peucker finds the right vertex
+count in at most 81% of trials (``shared/research/photo-and-circle-fits.md``).
+
+References
+----------
+Bellman, R. (1961). On the approximation of curves by line segments using dynamic
+programming. Commun. ACM 4(6), 284. doi:10.1145/366573.366611
+Jules, T., Lechenault, F. & Adda-Bedia, M. Curving origami with mechanical
+frustration, Eq. 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "arc_length",
+    "resample",
+    "turning_angles",
+    "Segmentation",
+    "segment_polyline",
+    "detect_vertices",
+    "kappa_discrete",
+]
+
+#: Largest number of points the segmentation works on (its cost is O(n^2) memory);
+#: denser curves are resampled uniformly in arc length first.
+MAX_SEGMENTATION_POINTS = 1500
+
+
+def arc_length(points: np.ndarray) -> np.ndarray:
+    """Cumulative arc length along an ordered polyline.
+
+    Parameters
+    ----------
+    points : (n, d) float ndarray
+
+    Returns
+    -------
+    (n,) float ndarray
+        0 at the first point, total length at the last (input units).
+    """
+    P = np.asarray(points, dtype=float)
+    seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)])
+
+
+def resample(points: np.ndarray, n: int) -> np.ndarray:
+    """Resample an ordered polyline at n points equally spaced in arc length.
+
+    Parameters
+    ----------
+    points : (m, d) float ndarray, m >= 2
+    n : int, >= 2
+
+    Returns
+    -------
+    (n, d) float ndarray
+        Includes both end points.
+    """
+    P = np.asarray(points, dtype=float)
+    if P.ndim != 2 or P.shape[0] < 2:
+        raise ValueError(f"points must be (m, d) with m >= 2, got shape {P.shape}")
+    s = arc_length(P)
+    if s[-1] <= 0:
+        raise ValueError("polyline has zero length")
+    keep = np.concatenate([[True], np.diff(s) > 0])
+    s, P = s[keep], P[keep]
+    t = np.linspace(0.0, s[-1], int(n))
+    return np.column_stack([np.interp(t, s, P[:, j]) for j in range(P.shape[1])])
+
+
+def turning_angles(vertices: np.ndarray) -> np.ndarray:
+    """Signed turning angles at the interior points of a 2D polyline.
+
+    Parameters
+    ----------
+    vertices : (m, 2) float ndarray, m >= 3
+        Ordered polyline points (e.g. end, vertex_1 .. vertex_N, end).
+
+    Returns
+    -------
+    (m - 2,) float ndarray, radians
+        Angle from segment i to segment i+1, positive counter-clockwise in the
+        (x, y) frame of the input (clockwise on screen for image coordinates with y
+        down); 0 where the polyline goes straight on.
+    """
+    V = np.asarray(vertices, dtype=float)
+    if V.ndim != 2 or V.shape[1] != 2:
+        raise ValueError(f"vertices must be (m, 2), got shape {V.shape}")
+    if V.shape[0] < 3:
+        return np.zeros(0)
+    d = np.diff(V, axis=0)
+    a, b = d[:-1], d[1:]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    dot = np.einsum("ij,ij->i", a, b)
+    return np.arctan2(cross, dot)
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Partition of an ordered 2D polyline into straight pieces.
+
+    Attributes
+    ----------
+    breaks : (k+1,) int ndarray
+        Index of the first point of each piece, and n at the end.
+    points : (n, 2) float ndarray
+        The points that were segmented (after any resampling).
+    origins, directions : (k, 2) float ndarray
+        A point and a unit direction (oriented along the polyline) of each
+        piece's total-least-squares line.
+    vertices : (k-1, 2) float ndarray
+        Intersections of consecutive lines: the kinks.
+    ends : (2, 2) float ndarray
+        The first and last points projected on the first and last lines.
+    turning_angles : (k-1,) float ndarray, radians
+        Signed angle from piece i to piece i+1 (counter-clockwise positive).
+    turning_angle_std : (k-1,) float ndarray, radians
+        Standard error of each turning angle from the lines' residuals.
+    rss : float
+        Sum of squared orthogonal residuals.
+    rss_by_count : (kmax,) float ndarray
+        Optimal residual for 1..kmax pieces (from the same dynamic programme).
+    """
+
+    breaks: np.ndarray
+    points: np.ndarray
+    origins: np.ndarray
+    directions: np.ndarray
+    vertices: np.ndarray
+    ends: np.ndarray
+    turning_angles: np.ndarray
+    turning_angle_std: np.ndarray
+    rss: float
+    rss_by_count: np.ndarray
+
+    @property
+    def polyline(self) -> np.ndarray:
+        """(k+1, 2) float ndarray: first end, the vertices, last end."""
+        return np.vstack([self.ends[:1], self.vertices, self.ends[1:]])
+
+
+def _prefix(P: np.ndarray):
+    x, y = P[:, 0], P[:, 1]
+    z = np.zeros(1)
+    return [np.concatenate([z, np.cumsum(v)]) for v in (np.ones_like(x), x, y, x * x, y * y, x * y)]
+
+
+def _line_cost_matrix(P: np.ndarray, min_pts: int) -> np.ndarray:
+    """C[i, j] = TLS residual of points i..j inclusive (inf if fewer than min_pts)."""
+    S = _prefix(P)
+    n = P.shape[0]
+    i = np.arange(n)[:, None]
+    j = np.arange(n)[None, :]
+    cnt, sx, sy, sxx, syy, sxy = (s[j + 1] - s[i] for s in S)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mx, my = sx / cnt, sy / cnt
+        a = sxx - cnt * mx * mx
+        c = syy - cnt * my * my
+        b = sxy - cnt * mx * my
+        lam = 0.5 * (a + c) - np.sqrt(0.25 * (a - c) ** 2 + b * b)
+    C = np.where(cnt >= min_pts, np.maximum(lam, 0.0), np.inf)
+    return C
+
+
+def _tls_line(Q: np.ndarray):
+    c = Q.mean(axis=0)
+    _, s, Vt = np.linalg.svd(Q - c, full_matrices=False)
+    d = Vt[0]
+    if np.dot(Q[-1] - Q[0], d) < 0:
+        d = -d
+    rss = float(s[1] ** 2) if s.size > 1 else 0.0
+    return c, d, rss
+
+
+def segment_polyline(
+    points: np.ndarray,
+    n_pieces: int,
+    *,
+    min_fraction: float = 0.5,
+    trim: float = 0.1,
+    kmax: int | None = None,
+) -> Segmentation:
+    """Optimal partition of an ordered 2D polyline into exactly ``n_pieces`` lines.
+
+    Parameters
+    ----------
+    points : (n, 2) float ndarray
+        Ordered, roughly evenly spaced points (e.g. a sampled crease).
+    n_pieces : int
+        Number of straight pieces (N + 1 for an accordion with N vertices).
+    min_fraction : float
+        Each piece holds at least ``min_fraction * n / max(n_pieces, kmax)`` points.
+    trim : float
+        Fraction of each piece's points dropped at both of its ends before its line
+        is refitted (points next to a kink are rounded by blur and resampling).
+    kmax : int, optional
+        Also report the optimal residual for every count up to ``kmax`` pieces.
+
+    Returns
+    -------
+    Segmentation
+
+    Raises
+    ------
+    ValueError
+        Bad shapes, or too few points for the number of pieces.
+    """
+    P = np.asarray(points, dtype=float)
+    if P.ndim != 2 or P.shape[1] != 2:
+        raise ValueError(f"points must be (n, 2), got shape {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise ValueError("points contain NaN or inf")
+    if n_pieces < 1:
+        raise ValueError(f"n_pieces must be >= 1, got {n_pieces}")
+    if P.shape[0] > MAX_SEGMENTATION_POINTS:
+        P = resample(P, MAX_SEGMENTATION_POINTS)
+    n = P.shape[0]
+    K = max(n_pieces, kmax or 0)
+    min_pts = max(3, int(min_fraction * n / K))
+    if n < 2 * n_pieces or min_pts * n_pieces > n:
+        raise ValueError(f"{n} points are too few for {n_pieces} straight pieces")
+    C = _line_cost_matrix(P, min_pts)
+    # F[k, j]: best cost of points 0..j in k+1 pieces; arg[k, j]: start of last piece.
+    F = np.full((K, n), np.inf)
+    arg = np.zeros((K, n), dtype=np.int64)
+    F[0] = C[0]
+    for k in range(1, K):
+        prev = np.concatenate([[np.inf], F[k - 1, :-1]])  # cost up to i-1
+        tot = prev[:, None] + C  # start i, end j
+        arg[k] = np.argmin(tot, axis=0)
+        F[k] = tot[arg[k], np.arange(n)]
+    rss_by_count = F[:, n - 1].copy()
+    if not np.isfinite(F[n_pieces - 1, n - 1]):
+        raise ValueError(f"{n} points are too few for {n_pieces} straight pieces")
+    # Backtrack the starts.
+    starts = []
+    j = n - 1
+    for k in range(n_pieces - 1, -1, -1):
+        i = int(arg[k, j]) if k > 0 else 0
+        starts.append(i)
+        j = i - 1
+    starts = starts[::-1]
+    breaks = np.array([*starts, n])
+    origins, dirs, sig_theta = [], [], []
+    rss = 0.0
+    for a, b in zip(breaks[:-1], breaks[1:], strict=True):
+        Q = P[a:b]
+        cut = int(trim * len(Q))
+        Qt = Q[cut: len(Q) - cut] if len(Q) - 2 * cut >= 3 else Q
+        c, d, r = _tls_line(Qt)
+        origins.append(c)
+        dirs.append(d)
+        _, _, r_all = _tls_line(Q)
+        rss += r_all
+        # Standard error of the line's angle: sigma / sqrt(sum of squared abscissae).
+        m = len(Qt)
+        s_along = (Qt - c) @ d
+        sig2 = r / max(m - 2, 1)
+        sig_theta.append(math.sqrt(sig2 / max(float(s_along @ s_along), 1e-300)))
+    origins, dirs = np.array(origins), np.array(dirs)
+    sig_theta = np.array(sig_theta)
+    verts = []
+    for p0, d0, p1, d1, a in zip(origins[:-1], dirs[:-1], origins[1:], dirs[1:], breaks[1:-1], strict=True):
+        M = np.column_stack([d0, -d1])
+        if abs(np.linalg.det(M)) < 1e-9:
+            verts.append(0.5 * (P[a - 1] + P[a]))
+        else:
+            s0, _ = np.linalg.solve(M, p1 - p0)
+            verts.append(p0 + s0 * d0)
+    verts = np.array(verts).reshape(-1, 2)
+    e0 = origins[0] + ((P[0] - origins[0]) @ dirs[0]) * dirs[0]
+    e1 = origins[-1] + ((P[-1] - origins[-1]) @ dirs[-1]) * dirs[-1]
+    cross = dirs[:-1, 0] * dirs[1:, 1] - dirs[:-1, 1] * dirs[1:, 0]
+    dot = np.einsum("ij,ij->i", dirs[:-1], dirs[1:])
+    theta = np.arctan2(cross, dot)
+    theta_std = np.hypot(sig_theta[:-1], sig_theta[1:])
+    return Segmentation(
+        breaks=breaks,
+        points=P,
+        origins=origins,
+        directions=dirs,
+        vertices=verts,
+        ends=np.vstack([e0, e1]),
+        turning_angles=theta,
+        turning_angle_std=theta_std,
+        rss=rss,
+        rss_by_count=rss_by_count,
+    )
+
+
+def detect_vertices(
+    points: np.ndarray,
+    n_vertices: int | None = None,
+    *,
+    max_vertices: int = 40,
+    significance: float = 3.0,
+) -> Segmentation:
+    """Kinks of an ordered 2D polyline.
+
+    Parameters
+    ----------
+    points : (n, 2) float ndarray
+    n_vertices : int, optional
+        Known number of kinks (N for an accordion).  When None the count is chosen
+        by the Bayesian information criterion over 0..max_vertices kinks, then kinks
+        whose turning angle is below ``significance`` standard errors are merged.
+    max_vertices : int
+    significance : float
+
+    Returns
+    -------
+    Segmentation
+    """
+    if n_vertices is not None:
+        return segment_polyline(points, n_vertices + 1)
+    P = np.asarray(points, dtype=float)
+    n = min(P.shape[0], MAX_SEGMENTATION_POINTS)
+    kmax = max(1, min(max_vertices + 1, n // 6))
+    seg = segment_polyline(P, 1, kmax=kmax, min_fraction=0.5)
+    rss = np.maximum(seg.rss_by_count, 1e-300)
+    ks = np.arange(1, kmax + 1)
+    # Each piece adds a line (2 parameters) and a break (1).
+    bic = n * np.log(rss / n) + (3 * ks - 1) * math.log(n)
+    bic[~np.isfinite(rss)] = np.inf
+    k = int(ks[np.argmin(bic)])
+    while k > 1:
+        seg = segment_polyline(P, k, min_fraction=0.5)
+        weak = np.abs(seg.turning_angles) < significance * seg.turning_angle_std
+        if not weak.any():
+            return seg
+        k -= 1
+    return segment_polyline(P, 1)
+
+
+def kappa_discrete(turning_angles: np.ndarray, N: int, w: float) -> float:
+    """Discrete curvature of Eq. 1: kappa = sum(dtheta_i) / ((N+1) w).
+
+    Parameters
+    ----------
+    turning_angles : (N,) float ndarray, radians
+        Signed turning angles at the vertices.
+    N : int
+        Number of transverse creases (vertices).
+    w : float
+        Face width, mm (or any length unit; kappa is in its inverse).
+
+    Returns
+    -------
+    float
+        kappa in 1/mm.  For vertices on a circle of radius R_v,
+        kappa R_v = (N/(N+1)) (phi/2) / sin(phi/2), phi the turning per kink.
+    """
+    if N < 1 or not w > 0:
+        raise ValueError(f"N must be >= 1 and w > 0, got N={N}, w={w}")
+    a = np.asarray(turning_angles, dtype=float)
+    return float(np.sum(a)) / ((N + 1) * w)

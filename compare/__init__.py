@@ -1,0 +1,3 @@
+"""Experiment-versus-simulation comparison (issue: compare-accordion)."""
+
+__all__: list[str] = []

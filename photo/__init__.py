@@ -1,0 +1,3 @@
+"""Side photos of folded accordions -> central crease, vertices, R (issue: analyze-photo)."""
+
+__all__: list[str] = []

@@ -1,0 +1,49 @@
+"""Regenerate the synthetic sample data in this folder (deterministic, seeded).
+
+    .venv/bin/python sample_data/generate.py
+
+Everything here is SYNTHETIC: made by this script from idealised geometry (and,
+as the simulator and the renderers land, from simulated states), never measured.
+Each data file has a ``*.truth.json`` beside it with the exact values it was built
+from.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from accordion.results import to_jsonable
+from accordion.synthetic import kinked_crease, rotation_matrix
+
+HERE = Path(__file__).parent
+
+
+def crease_points() -> None:
+    """An idealised N = 13, w = 14.3 mm central crease (vertices on a circle, 6 deg
+    per kink), sampled every ~0.24 mm with 0.02 mm noise, in a random 3D pose: the
+    kind of polyline a scan or a simulation hands to the shared measurement."""
+    rng = np.random.default_rng(2026)
+    Rm = rotation_matrix([0.3, -0.5, 0.8], 0.7)
+    c = kinked_crease(13, 14.3, math.radians(6.0), samples_per_segment=60, noise=0.02, dim=3,
+                      rotation=Rm, offset=np.array([10.0, -5.0, 30.0]), rng=rng)
+    np.savetxt(HERE / "crease_N13_ideal.csv", c.points, delimiter=",", fmt="%.5f",
+               header="x_mm,y_mm,z_mm  (SYNTHETIC: sample_data/generate.py)", comments="")
+    truth = {
+        "synthetic": True,
+        "generator": "sample_data/generate.py:crease_points",
+        "N": c.N, "w_mm": c.w, "turning_angle_deg": math.degrees(c.phi),
+        "R_vertex_mm": c.R_vertex,
+        "R_dense_expected_mm": c.R_vertex * (1 - c.phi**2 / 12),
+        "kappa_discrete_per_mm": c.kappa_discrete,
+        "plane_normal": c.normal, "towards_free_edges": c.towards,
+        "noise_mm": 0.02,
+    }
+    (HERE / "crease_N13_ideal.truth.json").write_text(json.dumps(to_jsonable(truth), indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    crease_points()

@@ -1,0 +1,3 @@
+"""3D scans of folded accordions -> APSS curvature map, crease, R (issue: analyze-scan)."""
+
+__all__: list[str] = []

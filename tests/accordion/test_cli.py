@@ -1,0 +1,102 @@
+"""The command-line contract (shared/CONVENTIONS.md) through measure-crease."""
+
+import hashlib
+import json
+import math
+
+import numpy as np
+import pytest
+
+from accordion.measure_cli import main
+from accordion.synthetic import kinked_crease
+
+
+@pytest.fixture
+def crease_csv(tmp_path):
+    c = kinked_crease(9, 20.0, math.radians(7), noise=0.01, rng=np.random.default_rng(0))
+    p = tmp_path / "crease.csv"
+    np.savetxt(p, c.points, delimiter=",", header="x_mm,y_mm", comments="")
+    return p, c
+
+
+def _run(argv, capsys):
+    code = main(argv)
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err
+
+
+def test_json_success(crease_csv, capsys):
+    p, c = crease_csv
+    code, out, err = _run([str(p), "--json", "--N", "9", "--w-mm", "20", "--towards", "0,-1"], capsys)
+    assert code == 0, err
+    data = json.loads(out)  # exactly one JSON object
+    for key in ("R_mm", "R_mm_ci95", "curvature_per_mm", "R_vertex_mm", "turning_angles_deg",
+                "kappa_discrete_per_mm", "arc_angle_deg", "warnings", "elapsed_s", "plane_normal"):
+        assert key in data
+    assert data["plane_normal"] is None
+    assert data["R_vertex_mm"] == pytest.approx(c.R_vertex, rel=1e-3)
+    assert data["curvature_per_mm"] > 0
+
+
+def test_out_writes_files_and_refuses_foreign_files(crease_csv, capsys, tmp_path):
+    p, _ = crease_csv
+    out = tmp_path / "res"
+    code, _, err = _run([str(p), "--out", str(out), "--quiet"], capsys)
+    assert code == 0, err
+    assert (out / "result.json").is_file() and (out / "fit.png").stat().st_size > 1000
+    # a rerun may replace its own files
+    assert _run([str(p), "--out", str(out), "--quiet"], capsys)[0] == 0
+    # but never a file creaselab did not write
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "result.json").write_text("precious")
+    code, out_text, err = _run([str(p), "--out", str(foreign), "--json"], capsys)
+    assert code == 2
+    assert err.startswith("error:") and err.count("\n") == 1
+    assert json.loads(out_text)["exit_code"] == 2
+    assert (foreign / "result.json").read_text() == "precious"
+
+
+def test_input_never_modified_even_as_out(crease_csv, capsys):
+    p, _ = crease_csv
+    before = hashlib.sha256(p.read_bytes()).hexdigest()
+    code, _, err = _run([str(p), "--out", str(p.parent)], capsys)
+    assert code == 0
+    assert hashlib.sha256(p.read_bytes()).hexdigest() == before
+
+
+@pytest.mark.parametrize(
+    "content,code",
+    [(None, 2), ("", 2), ("x,y\n1,2\n", 2), ("a,b\n1,zz\n", 2), ("1,2,3,4\n5,6,7,8\n9,1,2,3\n", 2)],
+)
+def test_bad_input_exit_2_one_error_line(tmp_path, capsys, content, code):
+    p = tmp_path / "pts.csv"
+    if content is not None:
+        p.write_text(content)
+    rc, out, err = _run([str(p), "--json"], capsys)
+    assert rc == code
+    assert err.startswith("error:") and err.count("\n") == 1 and "Traceback" not in err
+    assert json.loads(out) == {"error": err[len("error: "):].strip(), "exit_code": code}
+
+
+def test_bad_flag_value_exit_2(crease_csv, capsys):
+    p, _ = crease_csv
+    rc, _, err = _run([str(p), "--N", "-3"], capsys)
+    assert rc == 2 and err.startswith("error:")
+    rc, _, err = _run([str(p), "--towards", "0,nan"], capsys)
+    assert rc == 2 and err.startswith("error:")
+
+
+def test_npy_and_json_inputs(tmp_path, capsys):
+    c = kinked_crease(5, 10.0, math.radians(10))
+    np.save(tmp_path / "c.npy", c.points)
+    (tmp_path / "c.json").write_text(json.dumps({"crease_points": c.points.tolist()}))
+    for name in ("c.npy", "c.json"):
+        rc, out, err = _run([str(tmp_path / name), "--json"], capsys)
+        assert rc == 0, err
+        assert json.loads(out)["n_vertices"] == 5
+
+
+def test_help_exits_zero(capsys):
+    assert main(["--help"]) == 0
+    assert "usage" in capsys.readouterr().out

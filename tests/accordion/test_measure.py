@@ -1,0 +1,65 @@
+import math
+
+import numpy as np
+import pytest
+
+from accordion.measure import measure_crease
+from accordion.synthetic import kinked_crease, rotation_matrix
+
+
+def _crease3d(seed=0, noise=0.01, phi=0.10471975511965977, N=13, w=14.3):  # 6 deg
+    rng = np.random.default_rng(seed)
+    Rm = rotation_matrix(rng.normal(size=3), rng.uniform(0, math.pi))
+    return kinked_crease(N, w, phi, samples_per_segment=60, noise=noise, dim=3, rotation=Rm,
+                         offset=rng.uniform(-100, 100, 3), rng=rng)
+
+
+def test_3d_crease_paper_measurement():
+    c = _crease3d()
+    m = measure_crease(c.points, N=c.N, w=c.w, towards=c.towards)
+    assert m
+    assert abs(abs(m.plane.normal @ c.normal) - 1) < 1e-5
+    # Dense fit lands near R_v (1 - phi^2/12) (research note); vertex circle gives R_v.
+    assert m.R == pytest.approx(c.R_vertex * (1 - c.phi**2 / 12), rel=2e-3)
+    assert m.R_vertex == pytest.approx(c.R_vertex, rel=2e-3)
+    assert m.curvature > 0  # arch: centre on the free-edge side
+    assert np.allclose(m.turning_angles, c.phi, atol=math.radians(0.2))
+    assert m.kappa_discrete == pytest.approx(c.kappa_discrete, rel=0.02)
+    assert m.R_ci95[0] <= m.R <= m.R_ci95[1]
+
+
+def test_sign_follows_towards():
+    c = _crease3d(seed=3)
+    up = measure_crease(c.points, N=c.N, w=c.w, towards=-c.towards)
+    down = measure_crease(c.points, N=c.N, w=c.w, towards=c.towards)
+    assert up.curvature == pytest.approx(-down.curvature)
+    assert np.allclose(up.turning_angles, -down.turning_angles)
+    assert up.kappa_discrete == pytest.approx(-down.kappa_discrete)
+
+
+def test_straight_crease_small_curvature_not_wild_R():
+    rng = np.random.default_rng(4)
+    c = kinked_crease(9, 20.0, 0.0, noise=0.02, rng=rng)
+    m = measure_crease(c.points, N=9, w=20.0, towards=[0, -1])
+    lo, hi = m.curvature_ci95
+    assert lo < 0 < hi
+    assert m.R_ci95[1] == math.inf
+    assert any("short arc" in x for x in m.warnings)
+
+
+def test_to_dict_units_and_keys():
+    c = _crease3d(seed=5)
+    m = measure_crease(c.points, N=c.N, w=c.w, towards=c.towards)
+    d_mm = m.to_dict("mm")
+    d_px = m.to_dict("px", scale=10.0)
+    assert d_px["R_px"] == pytest.approx(10 * d_mm["R_mm"])
+    assert d_px["curvature_per_px"] == pytest.approx(d_mm["curvature_per_mm"] / 10)
+    assert d_mm["kappa_discrete_per_mm"] == d_px["kappa_discrete_per_mm"]
+    assert len(d_mm["turning_angles_deg"]) == c.N
+
+
+def test_failure_is_falsy():
+    m = measure_crease(np.zeros((2, 2)))
+    assert not m and "too few" in m.message
+    with pytest.raises(ValueError):
+        measure_crease(np.zeros((5, 4)))

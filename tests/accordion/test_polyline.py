@@ -1,0 +1,89 @@
+import math
+
+import numpy as np
+import pytest
+
+from accordion.polyline import (
+    arc_length,
+    detect_vertices,
+    kappa_discrete,
+    resample,
+    segment_polyline,
+    turning_angles,
+)
+from accordion.synthetic import kinked_crease
+
+
+def test_turning_angles_constructed_polyline():
+    # A square traversed counter-clockwise turns +90 deg at each corner.
+    sq = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]], float)
+    assert np.allclose(np.degrees(turning_angles(sq)), [90, 90, 90])
+    zig = np.array([[0, 0], [1, 0], [2, 1], [3, 1]], float)
+    assert np.allclose(np.degrees(turning_angles(zig)), [45, -45])
+
+
+def test_eq1_on_constructed_polyline():
+    N, w, phi = 9, 20.0, math.radians(5)
+    c = kinked_crease(N, w, phi)
+    poly = np.vstack([c.ends[:1], c.vertices, c.ends[1:]])
+    th = turning_angles(poly)
+    # traversed left to right, an arch turns clockwise: negative in the x-y frame
+    assert np.allclose(th, -phi)
+    kappa = kappa_discrete(-th, N, w)
+    assert kappa == pytest.approx(N * phi / ((N + 1) * w), rel=1e-12)
+    # relation to the vertex circle: kappa R_v = N/(N+1) (phi/2)/sin(phi/2)
+    assert kappa * c.R_vertex == pytest.approx(N / (N + 1) * (phi / 2) / math.sin(phi / 2), rel=1e-12)
+
+
+def test_arc_length_and_resample():
+    P = np.array([[0, 0], [3, 4], [3, 10]], float)
+    assert np.allclose(arc_length(P), [0, 5, 11])
+    Q = resample(P, 12)
+    assert np.allclose(np.diff(arc_length(Q)), 1.0)
+
+
+@pytest.mark.parametrize("N", [1, 3, 9, 22])
+def test_segmentation_exact_on_noise_free_crease(N):
+    c = kinked_crease(N, 14.3, math.radians(6), samples_per_segment=40)
+    seg = segment_polyline(c.points, N + 1)
+    assert np.allclose(seg.vertices, c.vertices, atol=1e-9)
+    assert np.allclose(np.abs(seg.turning_angles), math.radians(6), atol=1e-10)
+
+
+def test_turning_angles_within_half_degree_under_noise():
+    """0.05 mm noise on 20 mm faces sampled every 0.33 mm (a 0.25 px-like level):
+    the angle standard error is ~0.2 deg; all 9 must be within 0.5 deg over 20 seeds
+    at the median, and the reported std must be honest (|err| < 4 std)."""
+    errs = []
+    for seed in range(20):
+        c = kinked_crease(9, 20.0, math.radians(8), samples_per_segment=60, noise=0.05,
+                          rng=np.random.default_rng(seed))
+        seg = segment_polyline(c.points, 10)
+        e = np.abs(np.abs(seg.turning_angles) - math.radians(8))
+        assert np.all(e < 4 * seg.turning_angle_std + 1e-6)
+        errs.append(np.degrees(e))
+    assert np.median(np.concatenate(errs)) < 0.5
+
+
+@pytest.mark.parametrize("N", [3, 9, 15])
+def test_detect_vertices_finds_the_count(N):
+    c = kinked_crease(N, 14.3, math.radians(7), samples_per_segment=40, noise=0.02,
+                      rng=np.random.default_rng(N))
+    seg = detect_vertices(c.points)
+    assert len(seg.vertices) == N
+
+
+def test_detect_vertices_on_a_straight_line_finds_none():
+    rng = np.random.default_rng(2)
+    P = np.column_stack([np.linspace(0, 100, 400), 0.02 * rng.standard_normal(400)])
+    assert len(detect_vertices(P).vertices) == 0
+
+
+def test_too_few_points_raise():
+    with pytest.raises(ValueError, match="too few"):
+        segment_polyline(np.zeros((5, 2)) + np.arange(5)[:, None], 4)
+
+
+def test_kappa_bad_args():
+    with pytest.raises(ValueError):
+        kappa_discrete([0.1], 0, 1.0)
