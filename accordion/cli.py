@@ -46,9 +46,21 @@ log = logging.getLogger("creaselab")
 
 
 class CommandError(Exception):
-    """A failure reported to the user as an ``error:`` line."""
+    """A failure reported to the user as an ``error:`` line.
+
+    Parameters
+    ----------
+    message : str
+    result : dict, optional
+        A partial result (e.g. a batch where some items failed); with ``--json`` it
+        is printed with ``error`` and ``exit_code`` added.
+    """
 
     exit_code = EXIT_ANALYSIS
+
+    def __init__(self, message: str, result: dict | None = None):
+        super().__init__(message)
+        self.result = result
 
 
 class InputError(CommandError):
@@ -289,7 +301,7 @@ def run(
             import traceback
 
             traceback.print_exc()
-        return _fail(str(exc), exc.exit_code, want_json)
+        return _fail(str(exc), exc.exit_code, want_json, exc.result)
     except KeyboardInterrupt:
         return _fail("interrupted", 130, want_json)
     except MemoryError:
@@ -304,11 +316,13 @@ def run(
         )
 
 
-def _fail(message: str, code: int, want_json: bool) -> int:
+def _fail(message: str, code: int, want_json: bool, result: dict | None = None) -> int:
     message = " ".join(str(message).split())
     sys.stderr.write(f"error: {message}\n")
     sys.stderr.flush()
     if want_json:
-        sys.stdout.write(json.dumps({"error": message, "exit_code": code}) + "\n")
+        obj = dict(result or {})
+        obj.update({"error": message, "exit_code": code})
+        sys.stdout.write(dumps(obj, indent=None) + "\n")
         sys.stdout.flush()
     return code

@@ -18,7 +18,7 @@ from .circle import CircleFit, fit_circle
 from .plane import Plane, fit_plane
 from .polyline import Segmentation, detect_vertices, kappa_discrete
 
-__all__ = ["CreaseMeasurement", "measure_crease"]
+__all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile"]
 
 
 @dataclass(frozen=True)
@@ -249,3 +249,55 @@ def measure_crease(
         towards_2d=t2,
         warnings=tuple(warnings),
     )
+
+
+def curvature_profile(
+    points: np.ndarray,
+    window: float,
+    *,
+    n_samples: int = 60,
+    towards: np.ndarray | None = None,
+) -> dict:
+    """Curvature along an ordered 2D curve by circle fits in a sliding window.
+
+    Parameters
+    ----------
+    points : (n, 2) float ndarray
+        Ordered crease points (any length unit).
+    window : float
+        Arc length of each window (same unit); use about 3 face widths on a
+        kinked crease so that each window spans several vertices.
+    n_samples : int
+        Window centres, evenly spaced over the part of the curve where a whole
+        window fits.
+    towards : (2,) float ndarray, optional
+        Sign reference (as in :func:`measure_crease`).
+
+    Returns
+    -------
+    dict
+        ``s`` (n_samples,) window centres in arc length, ``curvature`` (signed,
+        1/unit), ``curvature_ci95`` (n_samples, 2) and ``window``.
+    """
+    from .polyline import arc_length
+
+    P = np.asarray(points, dtype=float)
+    s = arc_length(P)
+    L = s[-1]
+    if window >= L or window <= 0:
+        return {"s": [], "curvature": [], "curvature_ci95": [], "window": window}
+    centres = np.linspace(window / 2, L - window / 2, n_samples)
+    if towards is None:
+        f = fit_circle(P, ci="covariance")
+        towards = f.normal * (1.0 if f.k >= 0 else -1.0)
+    ks, cis = [], []
+    for c in centres:
+        sel = np.abs(s - c) <= window / 2
+        f = fit_circle(P[sel], ci="covariance")
+        if not f:
+            ks.append(math.nan)
+            cis.append((math.nan, math.nan))
+            continue
+        ks.append(f.signed_curvature(towards))
+        cis.append(f.signed_curvature_ci95(towards))
+    return {"s": centres, "curvature": np.array(ks), "curvature_ci95": np.array(cis), "window": window}

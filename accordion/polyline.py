@@ -156,21 +156,22 @@ def _prefix(P: np.ndarray):
     return [np.concatenate([z, np.cumsum(v)]) for v in (np.ones_like(x), x, y, x * x, y * y, x * y)]
 
 
-def _line_cost_matrix(P: np.ndarray, min_pts: int) -> np.ndarray:
-    """C[i, j] = TLS residual of points i..j inclusive (inf if fewer than min_pts)."""
+def _line_costs(P: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """C[L_idx, i] = TLS residual of the piece of ``lengths[L_idx]`` points starting at i
+    (inf where it would run past the end).  Prefix sums make each cost O(1)."""
     S = _prefix(P)
     n = P.shape[0]
-    i = np.arange(n)[:, None]
-    j = np.arange(n)[None, :]
-    cnt, sx, sy, sxx, syy, sxy = (s[j + 1] - s[i] for s in S)
+    i = np.arange(n)[None, :]
+    Lm = lengths[:, None]
+    j = np.minimum(i + Lm, n)  # exclusive end
+    cnt, sx, sy, sxx, syy, sxy = (s[j] - s[i] for s in S)
     with np.errstate(invalid="ignore", divide="ignore"):
         mx, my = sx / cnt, sy / cnt
         a = sxx - cnt * mx * mx
         c = syy - cnt * my * my
         b = sxy - cnt * mx * my
         lam = 0.5 * (a + c) - np.sqrt(0.25 * (a - c) ** 2 + b * b)
-    C = np.where(cnt >= min_pts, np.maximum(lam, 0.0), np.inf)
-    return C
+    return np.where(i + Lm <= n, np.maximum(lam, 0.0), np.inf)
 
 
 def _tls_line(Q: np.ndarray):
@@ -190,6 +191,7 @@ def segment_polyline(
     min_fraction: float = 0.5,
     trim: float = 0.1,
     kmax: int | None = None,
+    max_fraction: float | None = 2.5,
 ) -> Segmentation:
     """Optimal partition of an ordered 2D polyline into exactly ``n_pieces`` lines.
 
@@ -206,6 +208,11 @@ def segment_polyline(
         is refitted (points next to a kink are rounded by blur and resampling).
     kmax : int, optional
         Also report the optimal residual for every count up to ``kmax`` pieces.
+    max_fraction : float or None
+        With a known count (no ``kmax``), each piece holds at most ``max_fraction``
+        times the mean number of points per piece (None: no bound).  An accordion's
+        pieces are all w long, so 2.5 never binds on a real crease; it keeps the
+        dynamic programme O(n^2 / k) instead of O(n^2).
 
     Returns
     -------
@@ -230,16 +237,31 @@ def segment_polyline(
     min_pts = max(3, int(min_fraction * n / K))
     if n < 2 * n_pieces or min_pts * n_pieces > n:
         raise ValueError(f"{n} points are too few for {n_pieces} straight pieces")
-    C = _line_cost_matrix(P, min_pts)
+    # Piece lengths allowed: >= min_pts; with a known count at most max_fraction times
+    # the mean (bounds the work to a band instead of all n^2 pieces).
+    max_pts = n if (kmax or max_fraction is None) else min(n, int(max_fraction * n / n_pieces) + 1)
+    lengths = np.arange(min_pts, max_pts + 1)
+    C = _line_costs(P, lengths)  # (n_lengths, n) by start
     # F[k, j]: best cost of points 0..j in k+1 pieces; arg[k, j]: start of last piece.
     F = np.full((K, n), np.inf)
     arg = np.zeros((K, n), dtype=np.int64)
-    F[0] = C[0]
+    first = lengths - 1 < n
+    F[0, lengths[first] - 1] = C[first, 0]
     for k in range(1, K):
-        prev = np.concatenate([[np.inf], F[k - 1, :-1]])  # cost up to i-1
-        tot = prev[:, None] + C  # start i, end j
-        arg[k] = np.argmin(tot, axis=0)
-        F[k] = tot[arg[k], np.arange(n)]
+        best = np.full(n, np.inf)
+        best_start = np.zeros(n, dtype=np.int64)
+        for li, L in enumerate(lengths):
+            # piece [j-L+1, j] after a partition of [0, j-L]
+            if L >= n:
+                break
+            cand = F[k - 1, : n - L] + C[li, 1 : n - L + 1]
+            tgt = best[L:]
+            upd = cand < tgt
+            tgt[upd] = cand[upd]
+            bs = best_start[L:]
+            bs[upd] = (np.arange(1, n - L + 1))[upd]
+        F[k] = best
+        arg[k] = best_start
     rss_by_count = F[:, n - 1].copy()
     if not np.isfinite(F[n_pieces - 1, n - 1]):
         raise ValueError(f"{n} points are too few for {n_pieces} straight pieces")

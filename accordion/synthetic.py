@@ -179,3 +179,104 @@ def kinked_crease(
         points=P, vertices=V[1:-1], ends=V[[0, -1]], N=N, w=w, phi=phi, R_vertex=Rv,
         normal=normal, towards=towards,
     )
+
+
+@dataclass(frozen=True)
+class IdealAccordion:
+    """An idealised folded accordion as a triangle mesh, with its ground truth.
+
+    The central crease is a :class:`KinkedCrease` in the X-Y plane (Y up); each of
+    the 2(N+1) faces hangs from a crease segment towards the free edges (-Y side of
+    an arch) and towards +Z or -Z (the two halves of the sheet), so a camera on the
+    +Z axis sees the crease as the outer silhouette on the side opposite the free
+    edges.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float ndarray, mm
+    faces : (m, 3) int ndarray
+    face_side : (m,) int ndarray
+        +1 / -1: which half of the sheet (Z > 0 / Z < 0) each triangle belongs to.
+    crease : KinkedCrease
+        The central crease (3D, Z = 0).
+    free_edge_depth : float
+        Projected depth of the faces below the crease, mm.
+    bowl : bool
+        True when the crease bends away from the free edges (negative curvature).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    face_side: np.ndarray
+    crease: KinkedCrease
+    free_edge_depth: float
+    bowl: bool
+
+
+def ideal_accordion_mesh(
+    N: int,
+    w: float,
+    l: float,
+    phi: float,
+    *,
+    half_angle: float = math.radians(45),
+    bowl: bool = False,
+    max_depth_fraction: float = 0.7,
+) -> IdealAccordion:
+    """Build an idealised folded accordion (for rendering photos and scans).
+
+    Parameters
+    ----------
+    N, w, phi : see :func:`kinked_crease`; ``phi`` > 0.
+    l : float
+        Face length, mm.
+    half_angle : float
+        Half the V opening of the two halves, radians.
+    bowl : bool
+        Mirror the crease so that it bends away from the free edges.
+    max_depth_fraction : float
+        For an arch the faces' projected depth is capped at this fraction of the
+        vertex radius, so that strongly curved arches do not fold through their
+        centre.
+
+    Returns
+    -------
+    IdealAccordion
+    """
+    c2 = kinked_crease(N, w, abs(phi), samples_per_segment=200)
+    V2 = np.vstack([c2.ends[:1], c2.vertices, c2.ends[1:]])
+    P2 = c2.points.copy()
+    if bowl:
+        V2 = V2 * [1, -1]
+        P2 = P2 * [1, -1]
+    depth = l * math.cos(half_angle)
+    if not bowl and math.isfinite(c2.R_vertex):
+        depth = min(depth, max_depth_fraction * c2.R_vertex)
+    side = l * math.sin(half_angle)
+    # Unit directions towards the free edges at each crease vertex (-Y side):
+    # bisector of the adjacent segment normals.
+    seg = np.diff(V2, axis=0)
+    seg /= np.linalg.norm(seg, axis=1, keepdims=True)
+    nrm = np.column_stack([seg[:, 1], -seg[:, 0]])  # right normal of left-to-right travel
+    nrm *= np.where(nrm[:, 1] <= 0, 1.0, -1.0)[:, None]  # point to -Y
+    m = np.vstack([nrm[:1], nrm[:-1] + nrm[1:], nrm[-1:]])
+    m /= np.linalg.norm(m, axis=1, keepdims=True)
+    M = len(V2)
+    verts = [np.column_stack([V2, np.zeros(M)])]
+    for s in (+1, -1):
+        verts.append(np.column_stack([V2 + depth * m, np.full(M, s * side)]))
+    verts = np.vstack(verts)
+    faces, sides = [], []
+    for k, s in ((1, +1), (2, -1)):
+        off = k * M
+        for j in range(M - 1):
+            faces += [[j, j + 1, off + j + 1], [j, off + j + 1, off + j]]
+            sides += [s, s]
+    crease3 = KinkedCrease(
+        points=np.column_stack([P2, np.zeros(len(P2))]),
+        vertices=np.column_stack([V2[1:-1], np.zeros(M - 2)]),
+        ends=np.column_stack([V2[[0, -1]], np.zeros(2)]),
+        N=N, w=w, phi=(-abs(phi) if bowl else abs(phi)), R_vertex=c2.R_vertex,
+        normal=np.array([0.0, 0.0, 1.0]), towards=np.array([0.0, -1.0, 0.0]),
+    )
+    return IdealAccordion(verts, np.array(faces), np.array(sides), crease3, depth, bowl)

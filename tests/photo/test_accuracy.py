@@ -1,0 +1,62 @@
+"""analyze_photo against the ground truth of generated photos (no lens distortion).
+
+20 varied images (photo.synthetic.varied_cases, seed 1): N 9-22, R/l 0.5-20, arch
+and bowl, noise 0-8 grey levels (0-3 on transparent sheets), blur 0-2 px, rolls of
++-10 deg, JPEG, 16 bit.  Truth R: the geometric best-fit circle of the densely
+sampled true crease (the paper's definition).  Measured (1200 x 900 px):
+median |dR|/R 0.06%, worst 0.36% over the 18 analysed; 2 transparent sheets
+refused (exit 3) as ambiguous silhouettes, no wrong number.
+"""
+
+import numpy as np
+import pytest
+
+from photo.analyze import PhotoOptions, analyze_photo
+from photo.io import as_grey as to_grey
+from photo.synthetic import make_photo_case, varied_cases
+
+
+@pytest.fixture(scope="module")
+def varied_results():
+    out = []
+    for case in varied_cases(20, seed=1, size=(1200, 900)):
+        img, truth = make_photo_case(case)
+        res = analyze_photo(to_grey(img), PhotoOptions(N=case.N, w_mm=case.w_mm))
+        out.append((case, truth, res))
+    return out
+
+
+def test_R_accuracy_on_20_varied_images(varied_results):
+    errs = []
+    for case, truth, res in varied_results:
+        if not res:
+            assert case.transparent, f"an opaque sheet was refused: {res.message}"
+            continue
+        m = res.measurement
+        errs.append(abs(m.R / truth["R_px"] - 1))
+        # the sign convention: arch positive, bowl negative
+        assert np.sign(m.curvature) == np.sign(truth["curvature_per_px"])
+        assert len(m.turning_angles) == case.N
+    assert len(errs) >= 18
+    assert np.median(errs) <= 0.01
+    assert np.max(errs) <= 0.03
+
+
+def test_turning_angles(varied_results):
+    errs = []
+    for case, truth, res in varied_results:
+        if res and not case.transparent:
+            errs.append(np.abs(np.degrees(res.measurement.turning_angles) - truth["turning_angles_deg"]))
+    errs = np.concatenate(errs)
+    # Measured: median 0.13 deg, 95th percentile 0.55 deg, max 0.90 deg (opaque sheets).
+    assert np.median(errs) < 0.5
+    assert np.quantile(errs, 0.95) < 1.0
+
+
+def test_vertices_near_truth(basic_case):
+    case, img, truth = basic_case
+    res = analyze_photo(to_grey(img), PhotoOptions(N=case.N, w_mm=case.w_mm))
+    V = res.measurement.vertices_2d
+    d = np.linalg.norm(V - truth["vertices_px"], axis=1)
+    # A vertex slides along the crease by ~sigma/sin(phi); 2 px at 6 deg kinks.
+    assert np.median(d) < 2.0
