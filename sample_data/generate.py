@@ -45,5 +45,38 @@ def crease_points() -> None:
     (HERE / "crease_N13_ideal.truth.json").write_text(json.dumps(to_jsonable(truth), indent=2) + "\n")
 
 
+def photos() -> None:
+    """Three side photos rendered from idealised accordions: an arch with a
+    checkerboard (6x4 inner corners, 8 mm squares) beside it, a rolled bowl saved as
+    JPEG, and a noisy, blurred N = 19 arch."""
+    import cv2
+
+    from photo.synthetic import PhotoCase, make_photo_case
+
+    cases = {
+        "photo_arch_N13_checkerboard.png": PhotoCase(N=13, w_mm=14.3, arc_deg=85, R_over_l=2.2, width=1600,
+                                                     height=1200, noise=3.0, blur_px=1.2,
+                                                     checkerboard=(6, 4, 8.0), seed=11),
+        "photo_bowl_N9_rolled.jpg": PhotoCase(N=9, w_mm=20.0, arc_deg=60, R_over_l=3.0, bowl=True, width=1600,
+                                              height=1200, noise=4.0, blur_px=1.5, roll_deg=6.0,
+                                              jpeg_quality=90, seed=12),
+        "photo_noisy_N19.png": PhotoCase(N=19, w_mm=10.0, arc_deg=110, R_over_l=1.5, width=1600,
+                                         height=1200, noise=7.0, blur_px=2.0, seed=13),
+    }
+    for name, case in cases.items():
+        img, truth = make_photo_case(case)
+        path = HERE / name
+        if path.suffix == ".jpg":
+            cv2.imwrite(str(path), img, [cv2.IMWRITE_JPEG_QUALITY, 95])
+        else:
+            cv2.imwrite(str(path), img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        keep = {k: truth[k] for k in ("R_px", "R_mm", "px_per_mm", "turning_angles_deg", "N", "w_mm", "l_mm",
+                                      "bowl", "crease_length_px")}
+        keep.update({"synthetic": True, "generator": "sample_data/generate.py:photos",
+                     "case": {k: getattr(case, k) for k in case.__dataclass_fields__}})
+        (HERE / f"{path.stem}.truth.json").write_text(json.dumps(to_jsonable(keep), indent=2) + "\n")
+
+
 if __name__ == "__main__":
     crease_points()
+    photos()

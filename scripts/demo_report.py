@@ -21,4 +21,14 @@ for name, m, t in rows:
     lines.append(f"| {name} | {m:.6g} | {t:.6g} | {abs(m - t) / abs(t):.2e} |")
 lines += ["", f"R 95% interval: {res['R_mm_ci95']} mm; arc {res['arc_angle_deg']:.1f} deg; "
           f"fit rms {res['fit_rms_mm']:.3g} mm.", "", "![fit](measure-crease/fit.png)", ""]
+lines += ["## analyze-photo", "", "| photo | R measured (mm) | R truth (mm) | rel. error | scale source | "
+          "R 95% interval (mm) |", "|---|---|---|---|---|---|"]
+for name, img in (("photo_arch", "photo_arch_N13_checkerboard"), ("photo_bowl", "photo_bowl_N9_rolled"),
+                  ("photo_noisy", "photo_noisy_N19")):
+    r = json.loads((out / f"{name}.json").read_text())
+    t = json.loads(Path(f"sample_data/{img}.truth.json").read_text())
+    ci = r.get("R_mm_ci95") or [float("nan")] * 2
+    lines.append(f"| {img} | {r['R_mm']:.2f} | {t['R_mm']:.2f} | {abs(r['R_mm'] / t['R_mm'] - 1):.2%} | "
+                 f"{r['scale_source']} | [{ci[0]:.2f}, {ci[1]:.2f}] |")
+lines += ["", "![overlay](photo_arch/overlay.png)", "", "![profile](photo_arch/profile.png)", ""]
 (out / "report.md").write_text("\n".join(lines))
