@@ -22,6 +22,11 @@ from .segment import SheetMask, noise_sigma, segment_sheet
 
 __all__ = ["PhotoOptions", "PhotoAnalysis", "analyze_photo", "MAX_BLUR_FRACTION"]
 
+#: Shortest straight piece (px) on which a kink's line can be fitted.
+MIN_PIECE_PX = 8.0
+#: Largest relative spread of the interior pieces' lengths (all faces are w wide;
+#: measured spread on generated photos: < 5%).
+MAX_PIECE_CV = 0.25
 #: An edge blur (Gaussian sigma) above this fraction of the crease length makes the
 #: kinks unresolvable: the analysis refuses ("extreme blur").
 MAX_BLUR_FRACTION = 0.01
@@ -170,6 +175,18 @@ def analyze_photo(grey: np.ndarray, options: PhotoOptions = PhotoOptions()) -> P
     if not m:
         return PhotoAnalysis(False, m.message, trace=trace, sheet=sheet, board=board, noise=noise, timings=tim)
     warn.extend(m.warnings)
+    if N is not None and m.segmentation is not None:
+        seglen = np.linalg.norm(np.diff(m.segmentation.polyline, axis=0), axis=1)
+        if seglen.min() < MIN_PIECE_PX:
+            return PhotoAnalysis(False, f"the crease is too short in the image for {N} vertices (a piece of "
+                                 f"{seglen.min():.1f} px < {MIN_PIECE_PX} px): photograph it larger",
+                                 trace=trace, sheet=sheet, board=board, noise=noise, timings=tim)
+        cv = float(np.std(seglen[1:-1]) / np.mean(seglen[1:-1])) if len(seglen) > 3 else 0.0
+        if cv > MAX_PIECE_CV:
+            return PhotoAnalysis(False, f"the {N + 1} straight pieces of the crease differ in length by "
+                                 f"{100 * cv:.0f}% (rms), but the faces are all w wide: the crease found is "
+                                 "not the whole central crease, or N is wrong", trace=trace, sheet=sheet,
+                                 board=board, noise=noise, timings=tim)
     if ppm is None and N is not None and options.w_mm is not None:
         ppm, source = trace.length_px / ((N + 1) * options.w_mm), "pattern-length"
         warn.append("scale from the pattern's central-crease length (N+1) w measured along the crease")

@@ -33,6 +33,11 @@ __all__ = ["CreaseTrace", "trace_crease", "MAX_INNER_TURN_DEG"]
 
 #: Largest turn (over the corner-detection window) allowed inside the crease.
 MAX_INNER_TURN_DEG = 30.0
+#: The crease is at least this fraction of the silhouette's outline (a thin band:
+#: ~45%; faces 10x longer than the crease: ~5%... we require 8%).
+MIN_CREASE_FRACTION = 0.08
+#: Relative sagitta below which a side counts as straight (an arc of ~8 deg).
+STRAIGHT_SAGITTA = 0.02
 
 
 @dataclass(frozen=True)
@@ -74,6 +79,16 @@ class CreaseTrace:
 
     def __bool__(self) -> bool:
         return bool(self.success)
+
+
+def _relative_sagitta(P: np.ndarray) -> float:
+    """Largest distance of a polyline from its chord, over the chord length."""
+    c = P[-1] - P[0]
+    L = float(np.linalg.norm(c))
+    if L <= 0:
+        return 0.0
+    nrm = np.array([-c[1], c[0]]) / L
+    return float(np.abs((P - P[0]) @ nrm).max() / L)
 
 
 def _corners(C: np.ndarray, k: int, n_corners: int = 4, min_deg: float = 35.0) -> np.ndarray:
@@ -152,12 +167,26 @@ def trace_crease(
                            "accordion seen from the side (ends of the crease and of the free edges)")
     sides = [np.arange(idx[j], idx[(j + 1) % 4] + (n if j == 3 else 0)) % n for j in range(4)]
     lengths = np.array([len(s) for s in sides], float)
+    # Which opposite pair is crease + free edges?  The end edges are single straight
+    # face edges; the crease and the free edges bend (they are arcs of kinks).  So the
+    # more curved pair (relative sagitta) wins; when both pairs are nearly straight
+    # (a flat sheet), the pair lying one above the other along `up` wins.  (Choosing
+    # the longer pair fails when the faces are longer than the crease.)
     pairs = [(0, 2), (1, 3)]
-    pair = max(pairs, key=lambda p: lengths[p[0]] + lengths[p[1]])
-    height = [float(np.mean(Cs[sides[j]] @ up)) for j in pair]
+    hmean = [float(np.mean(Cs[sd] @ up)) for sd in sides]
+    sag = [_relative_sagitta(Cs[sd]) for sd in sides]
+    bend = [sag[a] + sag[b] for a, b in pairs]
+    if max(bend) > 2 * STRAIGHT_SAGITTA:
+        pair = pairs[int(np.argmax(bend))]
+    else:
+        pair = max(pairs, key=lambda p: abs(hmean[p[0]] - hmean[p[1]]))
+    height = [hmean[j] for j in pair]
     crease_side = sides[pair[int(np.argmax(height))]]
     other = sides[pair[int(np.argmin(height))]]
     P = Cs[crease_side]
+    if len(P) < MIN_CREASE_FRACTION * n:
+        return CreaseTrace(False, f"the side taken for the crease is only {100 * len(P) / n:.0f}% of the "
+                           "silhouette's outline: the sheet is not fully segmented (low contrast?)")
     # The crease turns gently at each vertex; a sharp turn inside it means the corners
     # were misread (e.g. an end edge taken for part of the crease): refuse.
     if len(P) > 4 * k + 2:

@@ -96,7 +96,8 @@ class Scene:
     extra_objects: tuple = field(default_factory=tuple)  # ((X, Y, radius_mm), ...) discs
 
 
-def _draw_polys(canvas: np.ndarray, polys: list[np.ndarray], values: list[float], ss: int) -> None:
+def _draw_polys(canvas: np.ndarray, polys: list[np.ndarray], values: list[float], ss: int,
+                aa: bool = False) -> None:
     # Image coordinates have pixel centres at integers, so image pixel i spans
     # [ss (i + 0.5) - ss/2, ...) in the supersampled canvas; OpenCV's fill treats
     # polygon coordinates as pixel corners (measured: an edge at x fills the pixels
@@ -107,7 +108,12 @@ def _draw_polys(canvas: np.ndarray, polys: list[np.ndarray], values: list[float]
         pts = np.round(Q * (1 << shift)).astype(np.int64).reshape(-1, 1, 2)
         if np.abs(pts).max() > 2**30:
             continue
-        cv2.fillPoly(canvas, [pts.astype(np.int32)], float(v), lineType=cv2.LINE_AA, shift=shift)
+        # No anti-aliasing by default: polygons sharing an edge (the two halves of the
+        # sheet meet at the crease) would add their partial coverages and push that
+        # edge outwards by a direction-dependent amount (measured: +-0.5 deg errors
+        # in the turning angles).  Smoothness comes from supersampling instead.
+        cv2.fillPoly(canvas, [pts.astype(np.int32)], float(v), lineType=cv2.LINE_AA if aa else cv2.LINE_8,
+                     shift=shift)
 
 
 def render_side_photo(
@@ -142,7 +148,7 @@ def render_side_photo(
     """
     rng = np.random.default_rng(scene.seed)
     W, H = camera.width, camera.height
-    ss = 4 if W * H <= 2.5e6 else (2 if W * H <= 8e6 else 1)
+    ss = 4 if W * H <= 2.5e6 else (3 if W * H <= 6e6 else (2 if W * H <= 13e6 else 1))
     Ws, Hs = W * ss, H * ss
     yy, xx = np.mgrid[0:Hs, 0:Ws].astype(np.float32)
     xx /= ss

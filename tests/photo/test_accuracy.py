@@ -1,11 +1,13 @@
 """analyze_photo against the ground truth of generated photos (no lens distortion).
 
-20 varied images (photo.synthetic.varied_cases, seed 1): N 9-22, R/l 0.5-20, arch
-and bowl, noise 0-8 grey levels (0-3 on transparent sheets), blur 0-2 px, rolls of
-+-10 deg, JPEG, 16 bit.  Truth R: the geometric best-fit circle of the densely
-sampled true crease (the paper's definition).  Measured (1200 x 900 px):
-median |dR|/R 0.06%, worst 0.36% over the 18 analysed; 2 transparent sheets
-refused (exit 3) as ambiguous silhouettes, no wrong number.
+24 varied images (photo.synthetic.varied_cases, seed 1) of 2400 x 1800 px: N 9-22,
+R/l 0.5-20, arch and bowl, noise 0-8 grey levels (0-3 on transparent sheets), blur
+0-2 px, rolls of +-10 deg, JPEG, 16 bit.  Truth R: the geometric best-fit circle of
+the densely sampled true crease (the paper's definition).  Measured on the first 20:
+median |dR|/R 0.035%, worst 0.14% over the 17 analysed; opaque turning angles
+median 0.085 deg, max 0.45 deg; 3 of 4 transparent sheets refused (exit 3: the
+low-contrast silhouette is not segmented whole), none answered wrongly.
+At 1200 x 900 px the angles degrade (max 0.9 deg at N = 22: 36 px per face).
 """
 
 import numpy as np
@@ -19,7 +21,7 @@ from photo.synthetic import make_photo_case, varied_cases
 @pytest.fixture(scope="module")
 def varied_results():
     out = []
-    for case in varied_cases(20, seed=1, size=(1200, 900)):
+    for case in varied_cases(24, seed=1, size=(2400, 1800)):
         img, truth = make_photo_case(case)
         res = analyze_photo(to_grey(img), PhotoOptions(N=case.N, w_mm=case.w_mm))
         out.append((case, truth, res))
@@ -37,20 +39,21 @@ def test_R_accuracy_on_20_varied_images(varied_results):
         # the sign convention: arch positive, bowl negative
         assert np.sign(m.curvature) == np.sign(truth["curvature_per_px"])
         assert len(m.turning_angles) == case.N
-    assert len(errs) >= 18
+    assert len(errs) >= 20
     assert np.median(errs) <= 0.01
     assert np.max(errs) <= 0.03
 
 
-def test_turning_angles(varied_results):
-    errs = []
+def test_turning_angles_within_half_degree(varied_results):
+    errs, errs_tr = [], []
     for case, truth, res in varied_results:
-        if res and not case.transparent:
-            errs.append(np.abs(np.degrees(res.measurement.turning_angles) - truth["turning_angles_deg"]))
+        if res:
+            e = np.abs(np.degrees(res.measurement.turning_angles) - truth["turning_angles_deg"])
+            (errs_tr if case.transparent else errs).append(e)
     errs = np.concatenate(errs)
-    # Measured: median 0.13 deg, 95th percentile 0.55 deg, max 0.90 deg (opaque sheets).
-    assert np.median(errs) < 0.5
-    assert np.quantile(errs, 0.95) < 1.0
+    assert errs.max() < 0.5
+    if errs_tr:
+        assert np.concatenate(errs_tr).max() < 1.0
 
 
 def test_vertices_near_truth(basic_case):
