@@ -166,7 +166,6 @@ def trace_crease(
         return CreaseTrace(False, f"the silhouette has {len(idx)} sharp corners, not the 4 of a folded "
                            "accordion seen from the side (ends of the crease and of the free edges)")
     sides = [np.arange(idx[j], idx[(j + 1) % 4] + (n if j == 3 else 0)) % n for j in range(4)]
-    lengths = np.array([len(s) for s in sides], float)
     # Which opposite pair is crease + free edges?  The end edges are single straight
     # face edges; the crease and the free edges bend (they are arcs of kinks).  So the
     # more curved pair (relative sagitta) wins; when both pairs are nearly straight
