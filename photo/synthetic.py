@@ -387,3 +387,62 @@ def varied_cases(n: int, seed: int = 0, *, max_noise: float = 8.0, max_blur: flo
             seed=int(rng.integers(1 << 30)),
         ))
     return out
+
+
+def render_checkerboard_view(
+    cols: int,
+    rows: int,
+    square_mm: float,
+    rotation: np.ndarray,
+    offset_mm: np.ndarray,
+    camera: SideCamera,
+    *,
+    noise: float = 1.0,
+    blur_px: float = 0.8,
+    seed: int = 0,
+) -> np.ndarray:
+    """A photo of a (possibly tilted) checkerboard, for lens-calibration tests.
+
+    Parameters
+    ----------
+    cols, rows : int
+        Inner corners.
+    square_mm : float
+    rotation : (3, 3) float ndarray
+        Board orientation (applied about the board's centre).
+    offset_mm : (3,) float ndarray
+        Board centre in the camera's world frame (Z towards the camera).
+    camera : SideCamera
+        Its ``k1`` distorts the picture.
+
+    Returns
+    -------
+    (H, W) uint8 ndarray
+    """
+    rng = np.random.default_rng(seed)
+    W, H = camera.width, camera.height
+    ss = 2
+    img = np.full((H * ss, W * ss), 70.0, np.float32)
+    c0 = np.array([(cols + 1) * square_mm / 2, (rows + 1) * square_mm / 2, 0.0])
+
+    def world(X, Y):
+        return (np.column_stack([X, Y, np.zeros_like(X)]) - c0) @ np.asarray(rotation).T + np.asarray(offset_mm)
+
+    b = 0.7 * square_mm
+    frame = world(np.array([-b, (cols + 1) * square_mm + b, (cols + 1) * square_mm + b, -b]),
+                  np.array([-b, -b, (rows + 1) * square_mm + b, (rows + 1) * square_mm + b]))
+    _draw_polys(img, [camera.project(frame)], [230.0], ss)
+    polys = []
+    for i in range(cols + 1):
+        for j in range(rows + 1):
+            if (i + j) % 2 == 0:
+                X = np.array([i, i + 1, i + 1, i]) * square_mm
+                Y = np.array([j, j, j + 1, j + 1]) * square_mm
+                polys.append(camera.project(world(X, Y)))
+    _draw_polys(img, polys, [25.0] * len(polys), ss)
+    img = cv2.resize(img, (W, H), interpolation=cv2.INTER_AREA)
+    img = cv2.GaussianBlur(img, (0, 0), blur_px)
+    if camera.k1 != 0:
+        img = _distort(img, camera.k1)
+    img = img + noise * rng.standard_normal(img.shape).astype(np.float32)
+    return np.clip(np.round(img), 0, 255).astype(np.uint8)
