@@ -49,6 +49,8 @@ class PhotoOptions:
     up : (2,) float
         Image direction from the free edges to the crease; (0, -1) is image up.
     polarity : {'auto', 'bright', 'dark'}
+    segmentation : {'multi', 'otsu'}
+        Segmentation method (:func:`photo.segment.segment_sheet`).
     """
 
     N: int | None = None
@@ -58,6 +60,7 @@ class PhotoOptions:
     checkerboard: tuple[int, int, float] | None = None
     up: tuple[float, float] = (0.0, -1.0)
     polarity: str = "auto"
+    segmentation: str = "multi"
 
 
 @dataclass(frozen=True)
@@ -155,7 +158,7 @@ def analyze_photo(grey: np.ndarray, options: PhotoOptions = PhotoOptions()) -> P
             warn.append(f"checkerboard square sizes vary by {100 * board.spread:.1f}%: the board is tilted "
                         "or out of the focal plane; its scale may be off")
     noise = noise_sigma(grey if grey.size <= 4e6 else grey[::2, ::2])
-    sheet = segment_sheet(grey, polarity=options.polarity, exclude=exclude)
+    sheet = segment_sheet(grey, method=options.segmentation, polarity=options.polarity, exclude=exclude)
     tim["segment"] = time.perf_counter() - t0
     if not sheet:
         return PhotoAnalysis(False, sheet.message, sheet=sheet, board=board, noise=noise, timings=tim)

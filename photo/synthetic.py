@@ -232,6 +232,7 @@ def render_side_photo(
     img = img * (1 - sheet_layer) + sheet_layer * sheet_val
     if ss > 1:
         img = cv2.resize(img, (W, H), interpolation=cv2.INTER_AREA)
+        sheet_layer = cv2.resize(sheet_layer, (W, H), interpolation=cv2.INTER_AREA)
     # Vignetting, blur, distortion, noise, quantisation.
     yy, xx = np.mgrid[0:H, 0:W].astype(np.float32)
     r2 = ((xx - W / 2) ** 2 + (yy - H / 2) ** 2) / (0.25 * (W * W + H * H))
@@ -276,6 +277,7 @@ def render_side_photo(
         "crease_length_px": float(np.sum(np.linalg.norm(np.diff(cp, axis=0), axis=1))),
         "checkerboard_corners_px": corners_px,
         "towards": towards,
+        "sheet_mask": sheet_layer > 0.5,
     }
     return img, truth
 
