@@ -122,3 +122,17 @@ def test_noise_image_exit_3(tmp_path, capsys):
     cv2.imwrite(str(p), np.random.default_rng(1).integers(0, 255, (300, 400), dtype=np.uint8))
     code, o, e = _run([p], capsys)
     assert code == 3 and e.startswith("error:")
+
+
+def test_rotated_90_with_up_deg_and_tiff(photo_files, capsys, tmp_path):
+    d, p, case, truth = photo_files
+    img = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
+    rot = np.ascontiguousarray(np.rot90(img, k=-1))  # clockwise: the crease now faces image right
+    t = tmp_path / "rot.tif"
+    Image.fromarray(rot.astype(np.uint16) * 257).save(t)  # 16-bit TIFF
+    code, o, e = _run([t, "--N", 13, "--w-mm", 14.3, "--up-deg", 0, "--json"], capsys)
+    assert code == 0, e
+    r = json.loads(o)
+    assert r["bit_depth"] == 16
+    assert r["R_px"] == pytest.approx(truth["R_px"], rel=0.01)
+    assert r["curvature_per_px"] > 0
