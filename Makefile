@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | md5sum | cut -c1-12)
 
-.PHONY: demo test lint bench sysdeps clean
+.PHONY: demo test lint bench sysdeps clean robustness-report
 
 sysdeps:
 	@bash scripts/sysdeps.sh
@@ -30,6 +30,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/circle_fit.py
+
+robustness-report: $(STAMP)
+	$(PY) -m pytest -q tests/robustness
+	cp out/robustness.md docs/robustness.md
 
 clean:
 	rm -rf $(VENV) out
