@@ -36,7 +36,10 @@ def load_points(path: Path) -> np.ndarray:
     suffix = path.suffix.lower()
     try:
         if suffix == ".npy":
-            P = np.load(path, allow_pickle=False)
+            try:
+                P = np.load(path, allow_pickle=False)
+            except (EOFError, ValueError, OSError) as exc:  # truncated, pickled or not a .npy
+                raise InputError(f"{path}: not a readable .npy array ({exc})") from None
         elif suffix == ".json":
             data = json.loads(path.read_text())
             if isinstance(data, dict):

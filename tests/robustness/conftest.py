@@ -8,7 +8,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-
+import re
 from contextlib import redirect_stderr, redirect_stdout
 from pathlib import Path
 
@@ -67,7 +67,7 @@ def run_cli(main, argv, inputs=(), *, category: str, case: str, expect: set[int]
     RECORDS.append({"command": getattr(main, "__module__", "?") + ("" if main.__name__ == "main" else
                                                                      f":{main.__name__}"),
                     "category": category, "case": case, "expected": "/".join(map(str, sorted(expect))),
-                    "exit": code, "message": (lines[-1][7:] if code and lines else "")[:90],
+                    "exit": code, "message": re.sub(r"/\S*/", "", lines[-1][7:] if code and lines else "")[:90],
                     "outcome": "pass" if ok else "FAIL: " + "; ".join(problems)})
     assert ok, f"{case}: {problems}\nstderr: {e[-500:]}"
     return code, o, e

@@ -121,7 +121,7 @@ def test_measure_random_bytes(tmp_path, data):
         p = tmp_path / f"pts{suffix}"
         p.write_bytes(data)
         run_cli(measure_main, [p], [p], category="bad input", case=f"points: random bytes as {suffix} (hypothesis)",
-                expect={2, 3})
+                expect={2} if suffix != ".csv" else {2, 3})
 
 
 def test_npy_pickle_refused(tmp_path):
