@@ -1,0 +1,121 @@
+"""Effective rest angle: the Psi0 whose simulated R equals the measured one.
+
+R_sim(Psi0) rises with Psi0 (the paper's supplementary "effect of the rest angle",
+R -> inf as Psi0 -> 180 deg), so the root of R_sim(Psi0) = R_exp is bracketed on a
+coarse grid and refined by Brent's method; curvature 1/R is used instead of R so
+that the function stays finite near a flat sheet.  The interval of R_exp maps to an
+interval of Psi0 through the same root finding at its two ends.
+
+References
+----------
+Brent, R. P. (1973). Algorithms for Minimization without Derivatives, ch. 4.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from scipy.optimize import brentq
+
+__all__ = ["Psi0Fit", "fit_psi0"]
+
+
+@dataclass(frozen=True)
+class Psi0Fit:
+    """Result of :func:`fit_psi0`.
+
+    Attributes
+    ----------
+    success : bool
+    message : str
+    psi0_deg : float
+    psi0_ci95_deg : (lo, hi); an end is None when the interval runs off the range
+    evaluations : list of (psi0_deg, curvature_per_mm)
+        Every simulation made (or record reused), in order.
+    """
+
+    success: bool
+    message: str
+    psi0_deg: float = math.nan
+    psi0_ci95_deg: tuple = (None, None)
+    evaluations: list = field(default_factory=list)
+
+    def __bool__(self) -> bool:
+        return bool(self.success)
+
+
+def fit_psi0(
+    curvature_sim: Callable[[float], float],
+    curvature_exp: float,
+    curvature_exp_ci95: tuple[float, float] | None = None,
+    *,
+    lo_deg: float = 60.0,
+    hi_deg: float = 175.0,
+    n_grid: int = 6,
+    xtol_deg: float = 0.1,
+) -> Psi0Fit:
+    """Solve curvature_sim(Psi0) = curvature_exp for Psi0.
+
+    Parameters
+    ----------
+    curvature_sim : callable
+        Psi0 in degrees -> simulated signed curvature 1/R (1/mm); NaN when the
+        simulation failed.  Calls are cached.
+    curvature_exp : float
+        Measured signed curvature, 1/mm.
+    curvature_exp_ci95 : (lo, hi), optional
+        Its 95% interval.
+    lo_deg, hi_deg : float
+        Search range.
+    n_grid : int
+        Points of the bracketing grid.
+    xtol_deg : float
+        Brent tolerance.
+
+    Returns
+    -------
+    Psi0Fit
+        Falsy when the measured curvature is outside the simulated range.
+    """
+    cache: dict[float, float] = {}
+    evals: list = []
+
+    def f(psi):
+        psi = round(float(psi), 6)
+        if psi not in cache:
+            cache[psi] = float(curvature_sim(psi))
+            evals.append((psi, cache[psi]))
+        return cache[psi]
+
+    grid = [lo_deg + (hi_deg - lo_deg) * i / (n_grid - 1) for i in range(n_grid)]
+    vals = [f(p) for p in grid]
+
+    def root(target):
+        for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:], strict=True):
+            if not (math.isfinite(fa) and math.isfinite(fb)):
+                continue
+            ga, gb = fa - target, fb - target
+            if ga == 0:
+                return a
+            if ga * gb < 0:
+                return brentq(lambda p: f(p) - target, a, b, xtol=xtol_deg)
+        return None
+
+    p = root(curvature_exp)
+    if p is None:
+        finite = [v for v in vals if math.isfinite(v)]
+        rng = (min(finite), max(finite)) if finite else (math.nan, math.nan)
+        return Psi0Fit(False, f"the measured curvature {curvature_exp:.4g}/mm is outside the simulated range "
+                       f"[{rng[0]:.4g}, {rng[1]:.4g}]/mm for Psi0 in [{lo_deg:g}, {hi_deg:g}] deg",
+                       evaluations=evals)
+    ci = (None, None)
+    if curvature_exp_ci95 is not None:
+        ends = [root(c) for c in curvature_exp_ci95]
+        finite_ends = sorted(e for e in ends if e is not None)
+        if len(finite_ends) == 2:
+            ci = (finite_ends[0], finite_ends[1])
+        elif len(finite_ends) == 1:
+            ci = (finite_ends[0], None) if finite_ends[0] < p else (None, finite_ends[0])
+    return Psi0Fit(True, "ok", p, ci, evals)

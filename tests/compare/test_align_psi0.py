@@ -1,0 +1,53 @@
+import math
+
+import numpy as np
+import pytest
+
+from accordion.synthetic import kinked_crease, rotation_matrix
+from compare.align import align_curves, umeyama
+from compare.psi0 import fit_psi0
+
+
+def test_umeyama_recovers_similarity():
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(50, 3))
+    R = rotation_matrix([1, 2, 3], 0.7)
+    B = 2.5 * A @ R.T + [1, -2, 3]
+    T = umeyama(A, B)
+    assert T.s == pytest.approx(2.5) and np.allclose(T.R, R) and np.allclose(T.apply(A), B)
+    T2 = umeyama(A, A @ R.T, scale=False)
+    assert T2.s == 1.0 and np.allclose(T2.R, R)
+
+
+def test_align_curves_3d_sim_to_2d_photo():
+    c3 = kinked_crease(9, 14.0, math.radians(8), dim=3, rotation=rotation_matrix([0.2, 1, 0.4], 1.1))
+    c2 = kinked_crease(9, 14.0, math.radians(8))
+    # photo: y down, 6 px/mm, shifted, and traversed the other way
+    photo = (c2.points * [6, -6] + [800, 500])[::-1]
+    al = align_curves(c3.points, photo)
+    assert al.rms < 1e-6 * 800
+    assert al.transform.s == pytest.approx(6.0, rel=1e-6)
+
+
+def test_align_curves_residual_shows_a_difference():
+    a = kinked_crease(9, 14.0, math.radians(8)).points
+    b = kinked_crease(9, 14.0, math.radians(6)).points
+    al = align_curves(a, b, scale=False)
+    assert al.rms > 0.3  # different curvatures do not align
+
+
+def test_fit_psi0_monotone_model_and_interval():
+    # A monotone curvature model k(psi) = 0.02 (180 - psi) / 90 (1/mm).
+    def k(psi):
+        return 0.02 * (180 - psi) / 90
+
+    fit = fit_psi0(k, k(120.0), (k(125.0), k(115.0)))
+    assert fit and fit.psi0_deg == pytest.approx(120.0, abs=0.1)
+    lo, hi = fit.psi0_ci95_deg
+    assert lo == pytest.approx(115.0, abs=0.1) and hi == pytest.approx(125.0, abs=0.1)
+    assert len(fit.evaluations) < 40
+
+
+def test_fit_psi0_out_of_range_fails():
+    fit = fit_psi0(lambda p: 0.01, 0.5)
+    assert not fit and "outside" in fit.message
