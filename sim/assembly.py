@@ -1,0 +1,256 @@
+"""One elastic energy of a folded sheet on any mesh: membrane + face bending + creases.
+
+E(x) = sum_triangles W_StVK                          (sim.membrane)
+     + sum_face_hinges   (K_b/2) phi^2,   K_b = c_b B |e|^2 / (A1 + A2)
+     + sum_crease_hinges (K_c/2) (phi - s phi_c)^2, K_c = k |e|
+
+* K_b is the discrete-shell hinge of Grinspun et al. (2003), "Discrete shells", SCA,
+  doi:10.2312/SCA03/062-067, with |e|^2/(A1+A2) = |e| / (3 h_e) and the constant c_b
+  calibrated so that bending the crossed-cell mesh into a cylinder of curvature c stores
+  (B/2) c^2 per unit area (``HINGE_CALIBRATION``; measured in tests/sim/test_calibration.py).
+* A crease of width 2 S0 is lumped into the line of mesh edges on the crease: bending it
+  uniformly by dphi stores (B/2)(dphi/2S0)^2 2S0 = (k/2) dphi^2 per unit length with
+  k = B/(2 S0) (``Pattern.crease_stiffness``; the paper's S0 = 3t).  A crease hinge replaces
+  the face hinge on its edge.  ``k`` may be given directly.
+* phi_c = -/+(pi - Psi0) for a mountain/valley (fold angle, valley positive) and s the
+  folding progress of that crease family (``sim.protocol``).
+
+Half model: edges on the mirror plane are completed by the mirror image of their opposite
+vertex and carry half of their hinge energy.  Rigid motions are removed by fixing six
+(full) or three (half) coordinates (``sim.boundary``).  Energies in N mm, lengths mm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from accordion.pattern import Pattern
+
+from .hinge import fold_angle_derivatives, hinge_energy
+from .membrane import membrane_energy, rest_shape
+from .mesh import BENDING, CENTRAL, TRANSVERSE, Mesh
+
+__all__ = ["HINGE_CALIBRATION", "Model", "Evaluation", "build_model", "evaluate", "hinge_angles"]
+
+# Calibration of the face hinge: c_b in K_b = c_b B |e|^2/(A1+A2).  Measured on crossed-cell
+# grids bent into cylinders at 0, 30, 45 and 60 degrees to the grid, square and 2:1 cells
+# (tests/sim/test_calibration.py repeats the measurement with a 5% tolerance).
+HINGE_CALIBRATION = 1.0
+
+_MIRROR = np.diag([1.0, -1.0, 1.0])
+# (12, 9): (x0, x1, x2) -> (x0, x1, x2, mirror(x2)) for the linear part
+_P_GHOST = np.zeros((12, 9))
+_P_GHOST[:9, :9] = np.eye(9)
+_P_GHOST[9:, 6:9] = _MIRROR
+
+
+@dataclass(frozen=True)
+class Model:
+    """Everything the energy needs, precomputed once per mesh (frozen).
+
+    Attributes
+    ----------
+    mesh : Mesh
+    E, nu, t : float
+        MPa, -, mm.
+    B, k : float
+        Plate bending modulus (N mm) and crease stiffness per length (N).
+    G, area : membrane rest data, see :func:`sim.membrane.rest_shape`.
+    K_hinge, K_ghost : (h,), (g,) float ndarray, N mm
+        Hinge stiffnesses.
+    phi_c_hinge, phi_c_ghost : (h,), (g,) float ndarray, radians
+        Fully folded rest angles (0 for face hinges).
+    fixed : (f,) int ndarray
+        Constrained DOF indices (3 * node + component).
+    """
+
+    mesh: Mesh
+    E: float
+    nu: float
+    t: float
+    B: float
+    k: float
+    G: np.ndarray
+    area: np.ndarray
+    K_hinge: np.ndarray
+    K_ghost: np.ndarray
+    phi_c_hinge: np.ndarray
+    phi_c_ghost: np.ndarray
+    fixed: np.ndarray
+    _pattern: tuple
+
+    @property
+    def n_dofs(self) -> int:
+        """Number of unconstrained degrees of freedom."""
+        return 3 * self.mesh.n_vertices - len(self.fixed)
+
+    @property
+    def is_half(self) -> bool:
+        return self.mesh.mirror_y is not None
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Energy (N mm, by kind), gradient (3n,) and Hessian (3n x 3n CSR) at one state."""
+
+    energy: float
+    by_kind: dict
+    grad: np.ndarray | None
+    hess: sp.csr_matrix | None
+
+
+def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.pi / 2,
+                S0: float | None = None, k: float | None = None, fixed=(),
+                hinge_calibration: float = HINGE_CALIBRATION) -> Model:
+    """Precompute stiffnesses, rest angles and the sparsity pattern of a mesh.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    E : float, MPa
+    nu : float
+    t : float, mm
+    psi0 : float, radians
+        Rest opening angle of the creases (pi flat).
+    S0 : float, mm, optional
+        Crease half-width (3 t if None); gives k = B / (2 S0).
+    k : float, N, optional
+        Crease stiffness per unit length, overrides S0.
+    fixed : sequence of int
+        Constrained DOF indices.
+    """
+    B = E * t**3 / (12.0 * (1.0 - nu**2))
+    if k is None:
+        k = B / (2.0 * (3.0 * t if S0 is None else S0))
+    X = mesh.vertices
+    G, area = rest_shape(X, mesh.faces)
+    tri_area = _edge_triangle_areas(mesh, area)
+    h = mesh.hinges
+    elen = np.linalg.norm(X[h[:, 1]] - X[h[:, 0]], axis=1)
+    K = np.where(mesh.hinge_kind == BENDING, hinge_calibration * B * elen**2 / tri_area, k * elen)
+    gl = np.linalg.norm(X[mesh.ghosts[:, 1]] - X[mesh.ghosts[:, 0]], axis=1)
+    Kg = np.where(mesh.ghost_kind == BENDING, 0.0, 0.5 * k * gl)  # half of the mirrored hinge
+    fold = np.pi - psi0
+    phi_c = -mesh.hinge_sign * fold
+    phi_cg = -mesh.ghost_sign * fold
+    pattern = _sparsity(mesh, np.asarray(fixed, int))
+    return Model(mesh, E, nu, t, B, float(k), G, area, K, Kg, phi_c.astype(float), phi_cg.astype(float),
+                 np.asarray(fixed, int), pattern)
+
+
+def _edge_triangle_areas(mesh: Mesh, area: np.ndarray) -> np.ndarray:
+    """A1 + A2 of each hinge (rest areas)."""
+    n = mesh.n_vertices
+    f = mesh.faces
+    keys = np.concatenate([f[:, 0] * n + f[:, 1], f[:, 1] * n + f[:, 2], f[:, 2] * n + f[:, 0]])
+    a3 = np.concatenate([area, area, area])
+    order = np.argsort(keys)
+    h = mesh.hinges
+    k1 = np.searchsorted(keys[order], h[:, 0] * n + h[:, 1])
+    k2 = np.searchsorted(keys[order], h[:, 1] * n + h[:, 0])
+    return a3[order][k1] + a3[order][k2]
+
+
+def _local_dofs(nodes: np.ndarray) -> np.ndarray:
+    return (3 * nodes[:, :, None] + np.arange(3)).reshape(len(nodes), 3 * nodes.shape[1])
+
+
+def _sparsity(mesh: Mesh, fixed: np.ndarray):
+    ndof = 3 * mesh.n_vertices
+    blocks = [_local_dofs(mesh.faces), _local_dofs(mesh.hinges), _local_dofs(mesh.ghosts)]
+    rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in blocks])
+    cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in blocks])
+    isfixed = np.zeros(ndof, bool)
+    isfixed[fixed] = True
+    keep = ~(isfixed[rows] | isfixed[cols])
+    rows = np.concatenate([rows[keep], fixed])
+    cols = np.concatenate([cols[keep], fixed])
+    key = rows.astype(np.int64) * ndof + cols
+    uniq, inv = np.unique(key, return_inverse=True)
+    r = (uniq // ndof).astype(np.int32)
+    c = (uniq % ndof).astype(np.int32)
+    indptr = np.zeros(ndof + 1, np.int64)
+    np.add.at(indptr, r + 1, 1)
+    indptr = np.cumsum(indptr)
+    return (keep, inv.ravel(), c, indptr, len(uniq))
+
+
+def hinge_angles(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fold angles (radians, valley positive) of the hinges and of the mirror hinges."""
+    from .hinge import fold_angle
+
+    h, g = model.mesh.hinges, model.mesh.ghosts
+    phi = fold_angle(x[h[:, 0]], x[h[:, 1]], x[h[:, 2]], x[h[:, 3]])
+    phig = fold_angle(x[g[:, 0]], x[g[:, 1]], x[g[:, 2]], _mirror(model, x[g[:, 2]]))
+    return phi, phig
+
+
+def _mirror(model: Model, p: np.ndarray) -> np.ndarray:
+    q = p @ _MIRROR
+    q[:, 1] += 2.0 * model.mesh.mirror_y if model.mesh.mirror_y is not None else 0.0
+    return q
+
+
+def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: float = 1.0,
+             order: int = 2) -> Evaluation:
+    """Energy, gradient and Hessian of the model at positions x.
+
+    Parameters
+    ----------
+    model : Model
+    x : (n, 3) float ndarray, mm
+    s_central, s_transverse : float
+        Folding progress (0..1) of the central and transverse creases: their rest fold
+        angle is s * phi_c.
+    order : {0, 1, 2}
+
+    Returns
+    -------
+    Evaluation
+        Gradient and Hessian with the fixed DOFs removed (zero rows/columns, unit
+        diagonal scaled to the mean diagonal), so that the Newton step keeps them fixed.
+    """
+    mesh = model.mesh
+    x = np.asarray(x, float).reshape(-1, 3)
+    em, gm, Hm = membrane_energy(x, mesh.faces, model.G, model.area, model.E, model.nu, model.t, order)
+    h = mesh.hinges
+    scale = np.where(mesh.hinge_kind == CENTRAL, s_central,
+                     np.where(mesh.hinge_kind == TRANSVERSE, s_transverse, 0.0))
+    dat = fold_angle_derivatives(x[h[:, 0]], x[h[:, 1]], x[h[:, 2]], x[h[:, 3]], hessian=order >= 2)
+    eh, gh, Hh = hinge_energy(dat, model.K_hinge, scale * model.phi_c_hinge, order)
+    g = mesh.ghosts
+    gscale = np.where(mesh.ghost_kind == CENTRAL, s_central, s_transverse)
+    datg = fold_angle_derivatives(x[g[:, 0]], x[g[:, 1]], x[g[:, 2]], _mirror(model, x[g[:, 2]]),
+                                  hessian=order >= 2)
+    eg, gg, Hg = hinge_energy(datg, model.K_ghost, gscale * model.phi_c_ghost, order)
+    kinds = mesh.hinge_kind
+    by_kind = {
+        "membrane": float(em.sum()),
+        "bending": float(eh[kinds == BENDING].sum()),
+        "crease_central": float(eh[kinds == CENTRAL].sum() + eg[mesh.ghost_kind == CENTRAL].sum()),
+        "crease_transverse": float(eh[kinds == TRANSVERSE].sum() + eg[mesh.ghost_kind == TRANSVERSE].sum()),
+    }
+    total = float(sum(by_kind.values()))
+    if order == 0:
+        return Evaluation(total, by_kind, None, None)
+    ndof = 3 * mesh.n_vertices
+    if len(g):
+        gg = gg @ _P_GHOST
+    dofs = np.concatenate([_local_dofs(mesh.faces).ravel(), _local_dofs(h).ravel(), _local_dofs(g).ravel()])
+    grad = np.bincount(dofs, weights=np.concatenate([gm.ravel(), gh.ravel(), gg.ravel()]), minlength=ndof)
+    grad[model.fixed] = 0.0
+    if order == 1:
+        return Evaluation(total, by_kind, grad, None)
+    if len(g):
+        Hg = np.einsum("ai,gab,bj->gij", _P_GHOST, Hg, _P_GHOST)
+    keep, inv, cols, indptr, nnz = model._pattern
+    vals = np.concatenate([Hm.ravel(), Hh.ravel(), Hg.ravel()])[keep]
+    data = np.bincount(inv, weights=np.concatenate([vals, np.zeros(len(model.fixed))]), minlength=nnz)
+    if len(model.fixed):
+        # unit rows for the fixed DOFs, scaled like the rest of the matrix
+        data[inv[len(vals):]] = float(np.mean(np.abs(data))) or 1.0
+    H = sp.csr_matrix((data, cols, indptr), shape=(ndof, ndof))
+    return Evaluation(total, by_kind, grad, H)

@@ -1,0 +1,258 @@
+"""Triangle meshes of the curved accordion whose edges follow every crease line.
+
+The sheet is cut by the crease lines (x = 0 and y = i w) into rectangular faces; each face
+is covered by a tensor grid of cells (graded: small next to the creases, larger inside the
+faces) and every cell is split into four triangles by a centre node ("crossed" or
+union-jack cells).  The crossed cell is the N5B8 panel of MERLIN2 (Liu & Paulino 2017,
+doi:10.1098/rspa.2017.0348) when a face is a single cell (``resolution='coarse'``), and is
+mirror-symmetric, which keeps the bending energy nearly independent of the direction of
+bending (measured in ``tests/sim/test_calibration.py``).
+
+Units: mm.  Frame: the pattern's flat frame (x across, y along the central crease, z = 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from accordion.pattern import Pattern
+
+__all__ = ["Mesh", "graded_nodes", "grid_mesh", "accordion_mesh", "resolution_sizes", "RESOLUTIONS"]
+
+# Hinge kinds
+BENDING, CENTRAL, TRANSVERSE = 0, 1, 2
+RESOLUTIONS = ("coarse", "medium", "fine")
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A flat triangle mesh with its hinges.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float ndarray, mm
+        Rest (flat, z = 0) positions.
+    faces : (m, 3) int ndarray
+        Counter-clockwise seen from +z.
+    hinges : (h, 4) int ndarray
+        ``[v0, v1, v2, v3]``: interior edge v0-v1, triangles (v0, v1, v2) and (v1, v0, v3).
+    hinge_kind : (h,) int ndarray
+        0 face bending, 1 central crease, 2 transverse crease.
+    hinge_sign : (h,) int ndarray
+        +1 mountain, -1 valley, 0 for face hinges.
+    hinge_crease : (h,) int ndarray
+        Transverse crease index 1..N, 0 for the central crease, -1 for face hinges.
+    ghosts : (g, 3) int ndarray
+        Half model: boundary edges ``[v0, v1, v2]`` on the mirror plane ``y = mirror_y``;
+        their hinge is completed by the mirror image of v2.  Empty for a full model.
+    ghost_kind, ghost_sign, ghost_crease : (g,) int ndarray
+        As for hinges.
+    mirror_y : float or None
+        The mirror plane of a half model, mm.
+    xs, ys : 1-D float ndarray
+        Grid lines of the corner nodes; corner node (i, j) has index ``j * len(xs) + i``.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    hinges: np.ndarray
+    hinge_kind: np.ndarray
+    hinge_sign: np.ndarray
+    hinge_crease: np.ndarray
+    ghosts: np.ndarray
+    ghost_kind: np.ndarray
+    ghost_sign: np.ndarray
+    ghost_crease: np.ndarray
+    mirror_y: float | None
+    xs: np.ndarray
+    ys: np.ndarray
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self.vertices)
+
+    def corner(self, i: int, j: int) -> int:
+        """Index of the corner node on grid line x = xs[i], y = ys[j]."""
+        return int(j * len(self.xs) + i)
+
+    def column(self, x: float) -> np.ndarray:
+        """Corner nodes on the grid line x (closest), ordered by increasing y."""
+        i = int(np.argmin(np.abs(self.xs - x)))
+        return np.arange(len(self.ys)) * len(self.xs) + i
+
+    def row(self, y: float) -> np.ndarray:
+        """Corner nodes on the grid line y (closest), ordered by increasing x."""
+        j = int(np.argmin(np.abs(self.ys - y)))
+        return j * len(self.xs) + np.arange(len(self.xs))
+
+
+def graded_nodes(a: float, b: float, h_min: float, h_max: float, growth: float = 0.3,
+                 refine: tuple[bool, bool] = (True, True)) -> np.ndarray:
+    """Nodes on [a, b] whose spacing grows from ``h_min`` at the refined ends to ``h_max``.
+
+    The target spacing is h(s) = min(h_max, h_min + growth * d(s)), d the distance to the
+    nearest refined end; nodes are placed at equal increments of the integral of 1/h.
+
+    Returns
+    -------
+    (k,) float ndarray, mm, increasing, with a and b included.
+    """
+    if not (b > a and h_max >= h_min > 0):
+        raise ValueError(f"need b > a and h_max >= h_min > 0, got {a, b, h_min, h_max}")
+    s = np.linspace(a, b, 2001)
+    d = np.full_like(s, np.inf)
+    if refine[0]:
+        d = np.minimum(d, s - a)
+    if refine[1]:
+        d = np.minimum(d, b - s)
+    h = np.minimum(h_max, h_min + growth * d)
+    phi = np.concatenate([[0.0], np.cumsum(0.5 * (1 / h[1:] + 1 / h[:-1]) * np.diff(s))])
+    n = max(1, math.ceil(phi[-1] - 1e-9))
+    nodes = np.interp(np.linspace(0, phi[-1], n + 1), phi, s)
+    nodes[0], nodes[-1] = a, b
+    return nodes
+
+
+def resolution_sizes(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None):
+    """Element sizes (h_min, h_max) in mm for a named resolution or an explicit ``h_mm``.
+
+    ``medium``: w/8 at the creases growing to w/3; ``fine``: w/16 to w/6; ``h_mm``: h/3 to h.
+    ``coarse`` returns None (one crossed cell per face).
+    """
+    w = pattern.w
+    if h_mm is not None:
+        return (h_mm / 3.0, h_mm)
+    if resolution == "coarse":
+        return None
+    if resolution == "medium":
+        return (w / 8.0, w / 3.0)
+    if resolution == "fine":
+        return (w / 16.0, w / 6.0)
+    raise ValueError(f"resolution must be one of {RESOLUTIONS} or an h_mm, got {resolution!r}")
+
+
+def grid_mesh(xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Crossed-cell triangulation of the tensor grid xs x ys.
+
+    Returns
+    -------
+    vertices : (n, 3) float ndarray
+        Corner nodes first (index ``j * len(xs) + i``), then the cell centres.
+    faces : (4 (nx-1)(ny-1), 3) int ndarray, counter-clockwise from +z.
+    """
+    xs, ys = np.asarray(xs, float), np.asarray(ys, float)
+    nx, ny = len(xs), len(ys)
+    X, Y = np.meshgrid(xs, ys)
+    corners = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    cx = 0.5 * (xs[1:] + xs[:-1])
+    cy = 0.5 * (ys[1:] + ys[:-1])
+    CX, CY = np.meshgrid(cx, cy)
+    centres = np.column_stack([CX.ravel(), CY.ravel(), np.zeros(CX.size)])
+    i, j = np.meshgrid(np.arange(nx - 1), np.arange(ny - 1))
+    i, j = i.ravel(), j.ravel()
+    a = j * nx + i
+    b = a + 1
+    c = a + nx + 1
+    d = a + nx
+    o = nx * ny + j * (nx - 1) + i
+    faces = np.concatenate([np.column_stack(t) for t in ((a, b, o), (b, c, o), (c, d, o), (d, a, o))])
+    return np.vstack([corners, centres]), faces
+
+
+def _hinges(faces: np.ndarray, n: int):
+    """Interior edges as [v0, v1, v2, v3] and boundary edges as [v0, v1, v2]."""
+    e = np.concatenate([faces[:, [0, 1, 2]], faces[:, [1, 2, 0]], faces[:, [2, 0, 1]]])
+    key = e[:, 0].astype(np.int64) * n + e[:, 1]
+    rkey = e[:, 1].astype(np.int64) * n + e[:, 0]
+    order = np.argsort(key)
+    pos = np.searchsorted(key[order], rkey)
+    pos = np.minimum(pos, len(key) - 1)
+    match = key[order][pos] == rkey
+    partner = np.where(match, order[pos], -1)
+    first = match & (key < rkey)
+    hinges = np.column_stack([e[first, 0], e[first, 1], e[first, 2], e[partner[first], 2]])
+    boundary = e[~match]
+    return hinges, boundary
+
+
+def _classify(vertices: np.ndarray, edges: np.ndarray, pattern: Pattern | None):
+    n_e = len(edges)
+    kind = np.zeros(n_e, int)
+    sign = np.zeros(n_e, int)
+    crease = np.full(n_e, -1)
+    if pattern is None:
+        return kind, sign, crease
+    p0, p1 = vertices[edges[:, 0]], vertices[edges[:, 1]]
+    tol = 1e-9 * max(pattern.l, pattern.w)
+    central = (np.abs(p0[:, 0]) < tol) & (np.abs(p1[:, 0]) < tol)
+    kind[central], sign[central], crease[central] = CENTRAL, 1, 0
+    for i in range(1, pattern.N + 1):
+        y = i * pattern.w
+        on = (np.abs(p0[:, 1] - y) < tol) & (np.abs(p1[:, 1] - y) < tol)
+        xm = 0.5 * (p0[:, 0] + p1[:, 0])
+        for side, mask in (("left", on & (xm < 0)), ("right", on & (xm > 0))):
+            kind[mask], crease[mask] = TRANSVERSE, i
+            sign[mask] = 1 if pattern.transverse_assignment(i, side) == "M" else -1
+    return kind, sign, crease
+
+
+def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = None) -> Mesh:
+    """Mesh of the grid xs x ys with hinges classified by the pattern's creases.
+
+    Parameters
+    ----------
+    xs, ys : 1-D float arrays, mm
+        Grid lines; for a pattern they must contain x = 0, +-l and y = i w.
+    pattern : Pattern, optional
+        Without it every hinge is a face hinge (a plain plate).
+    mirror_y : float, optional
+        The grid's top edge is a mirror plane (half model): its boundary edges become ghosts.
+    """
+    vertices, faces = grid_mesh(xs, ys)
+    hinges, boundary = _hinges(faces, len(vertices))
+    kind, sign, crease = _classify(vertices, hinges, pattern)
+    if mirror_y is not None:
+        on = (np.abs(vertices[boundary[:, 0], 1] - mirror_y) < 1e-9) & (
+            np.abs(vertices[boundary[:, 1], 1] - mirror_y) < 1e-9)
+        ghosts = boundary[on]
+    else:
+        ghosts = np.zeros((0, 3), int)
+    gk, gs, gc = _classify(vertices, ghosts, pattern)
+    return Mesh(vertices, faces, hinges, kind, sign, crease, ghosts, gk, gs, gc, mirror_y,
+                np.asarray(xs, float), np.asarray(ys, float))
+
+
+def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
+                   half: bool = False, growth: float = 0.3) -> Mesh:
+    """Mesh of the accordion sheet (or its half y <= (N+1)/2 w for odd N with ``half``).
+
+    Parameters
+    ----------
+    pattern : Pattern
+    resolution : {'coarse', 'medium', 'fine'}
+        See :func:`resolution_sizes`; ignored when ``h_mm`` is given.
+    h_mm : float, optional
+        Largest element size, mm (h/3 next to the creases).
+    half : bool
+        Symmetric half model at the middle transverse crease (requires odd N).
+    """
+    if half and not pattern.symmetric_half:
+        raise ValueError("a half model needs an odd N (mirror plane at crease (N+1)/2)")
+    sizes = resolution_sizes(pattern, resolution, h_mm)
+    l, w, N = pattern.l, pattern.w, pattern.N
+    n_faces_y = (N + 1) // 2 if half else N + 1
+    if sizes is None:
+        xs = np.array([-l, 0.0, l])
+        ys = w * np.arange(n_faces_y + 1, dtype=float)
+    else:
+        h_min, h_max = sizes
+        xr = graded_nodes(0.0, l, h_min, h_max, growth)
+        xs = np.concatenate([-xr[::-1], xr[1:]])
+        yf = graded_nodes(0.0, w, h_min, h_max, growth)
+        ys = np.concatenate([[0.0]] + [i * w + yf[1:] for i in range(n_faces_y)])
+        ys[np.arange(0, len(ys), len(yf) - 1)] = w * np.arange(n_faces_y + 1)
+    mirror = n_faces_y * w if half else None
+    return build_mesh(xs, ys, pattern, mirror)
