@@ -1,13 +1,14 @@
 """One elastic energy of a folded sheet on any mesh: membrane + face bending + creases.
 
 E(x) = sum_triangles W_StVK                          (sim.membrane)
-     + sum_face_hinges   (K_b/2) phi^2,   K_b = c_b B |e|^2 / (A1 + A2)
-     + sum_crease_hinges (K_c/2) (phi - s phi_c)^2, K_c = k |e|
+     + (1/2) x^T K_b x                               (sim.bending, faces)
+     + sum_crease_hinges (K_c/2) (phi - s phi_c)^2, K_c = k |e|   (sim.hinge)
 
-* K_b is the discrete-shell hinge of Grinspun et al. (2003), "Discrete shells", SCA,
-  doi:10.2312/SCA03/062-067, with |e|^2/(A1+A2) = |e| / (3 h_e) and the constant c_b
-  calibrated so that bending the crossed-cell mesh into a cylinder of curvature c stores
-  (B/2) c^2 per unit area (``HINGE_CALIBRATION``; measured in tests/sim/test_calibration.py).
+* K_b is the quadratic isometric bending model (Bergou et al. 2006) on the vertices inside
+  the faces; no calibration constant is needed: a cylinder of curvature c stores
+  (B/2) c^2 per area within 0.3% at any angle to the mesh (tests/sim/test_calibration.py).
+  The dihedral face hinge of Grinspun et al. (2003), K = B|e|^2/(A1+A2), was measured first
+  and rejected: on crossed cells it stored 1.50 (0 deg) to 1.00 (45 deg) x (B/2)c^2.
 * A crease of width 2 S0 is lumped into the line of mesh edges on the crease: bending it
   uniformly by dphi stores (B/2)(dphi/2S0)^2 2S0 = (k/2) dphi^2 per unit length with
   k = B/(2 S0) (``Pattern.crease_stiffness``; the paper's S0 = 3t).  A crease hinge replaces
@@ -29,16 +30,12 @@ import scipy.sparse as sp
 
 from accordion.pattern import Pattern
 
+from .bending import bending_matrix
 from .hinge import fold_angle_derivatives, hinge_energy
 from .membrane import membrane_energy, rest_shape
 from .mesh import BENDING, CENTRAL, TRANSVERSE, Mesh
 
-__all__ = ["HINGE_CALIBRATION", "Model", "Evaluation", "build_model", "evaluate", "hinge_angles"]
-
-# Calibration of the face hinge: c_b in K_b = c_b B |e|^2/(A1+A2).  Measured on crossed-cell
-# grids bent into cylinders at 0, 30, 45 and 60 degrees to the grid, square and 2:1 cells
-# (tests/sim/test_calibration.py repeats the measurement with a 5% tolerance).
-HINGE_CALIBRATION = 1.0
+__all__ = ["Model", "Evaluation", "build_model", "evaluate", "hinge_angles"]
 
 _MIRROR = np.diag([1.0, -1.0, 1.0])
 # (12, 9): (x0, x1, x2) -> (x0, x1, x2, mirror(x2)) for the linear part
@@ -59,10 +56,16 @@ class Model:
     B, k : float
         Plate bending modulus (N mm) and crease stiffness per length (N).
     G, area : membrane rest data, see :func:`sim.membrane.rest_shape`.
-    K_hinge, K_ghost : (h,), (g,) float ndarray, N mm
-        Hinge stiffnesses.
-    phi_c_hinge, phi_c_ghost : (h,), (g,) float ndarray, radians
-        Fully folded rest angles (0 for face hinges).
+    creases : (c,) int ndarray
+        Indices into ``mesh.hinges`` of the crease hinges.
+    K_hinge, K_ghost : (c,), (g,) float ndarray, N mm
+        Crease hinge stiffnesses.
+    phi_c_hinge, phi_c_ghost : (c,), (g,) float ndarray, radians
+        Fully folded rest angles.
+    K_bend : (3n, 3n) CSR matrix, N/mm
+        Face bending stiffness (energy (1/2) x^T K x).
+    K_bend_free : (3n, 3n) CSR matrix
+        The same with the fixed rows and columns zeroed (its Hessian contribution).
     fixed : (f,) int ndarray
         Constrained DOF indices (3 * node + component).
     """
@@ -75,11 +78,14 @@ class Model:
     k: float
     G: np.ndarray
     area: np.ndarray
+    creases: np.ndarray
     K_hinge: np.ndarray
     K_ghost: np.ndarray
     phi_c_hinge: np.ndarray
     phi_c_ghost: np.ndarray
     fixed: np.ndarray
+    K_bend: sp.csr_matrix
+    K_bend_free: sp.csr_matrix
     _pattern: tuple
 
     @property
@@ -103,8 +109,7 @@ class Evaluation:
 
 
 def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.pi / 2,
-                S0: float | None = None, k: float | None = None, fixed=(),
-                hinge_calibration: float = HINGE_CALIBRATION) -> Model:
+                S0: float | None = None, k: float | None = None, fixed=()) -> Model:
     """Precompute stiffnesses, rest angles and the sparsity pattern of a mesh.
 
     Parameters
@@ -127,40 +132,31 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
         k = B / (2.0 * (3.0 * t if S0 is None else S0))
     X = mesh.vertices
     G, area = rest_shape(X, mesh.faces)
-    tri_area = _edge_triangle_areas(mesh, area)
-    h = mesh.hinges
-    elen = np.linalg.norm(X[h[:, 1]] - X[h[:, 0]], axis=1)
-    K = np.where(mesh.hinge_kind == BENDING, hinge_calibration * B * elen**2 / tri_area, k * elen)
+    creases = np.flatnonzero(mesh.hinge_kind != BENDING)
+    h = mesh.hinges[creases]
+    K = k * np.linalg.norm(X[h[:, 1]] - X[h[:, 0]], axis=1)
     gl = np.linalg.norm(X[mesh.ghosts[:, 1]] - X[mesh.ghosts[:, 0]], axis=1)
     Kg = np.where(mesh.ghost_kind == BENDING, 0.0, 0.5 * k * gl)  # half of the mirrored hinge
     fold = np.pi - psi0
-    phi_c = -mesh.hinge_sign * fold
+    phi_c = -mesh.hinge_sign[creases] * fold
     phi_cg = -mesh.ghost_sign * fold
-    pattern = _sparsity(mesh, np.asarray(fixed, int))
-    return Model(mesh, E, nu, t, B, float(k), G, area, K, Kg, phi_c.astype(float), phi_cg.astype(float),
-                 np.asarray(fixed, int), pattern)
-
-
-def _edge_triangle_areas(mesh: Mesh, area: np.ndarray) -> np.ndarray:
-    """A1 + A2 of each hinge (rest areas)."""
-    n = mesh.n_vertices
-    f = mesh.faces
-    keys = np.concatenate([f[:, 0] * n + f[:, 1], f[:, 1] * n + f[:, 2], f[:, 2] * n + f[:, 0]])
-    a3 = np.concatenate([area, area, area])
-    order = np.argsort(keys)
-    h = mesh.hinges
-    k1 = np.searchsorted(keys[order], h[:, 0] * n + h[:, 1])
-    k2 = np.searchsorted(keys[order], h[:, 1] * n + h[:, 0])
-    return a3[order][k1] + a3[order][k2]
+    fixed = np.asarray(fixed, int)
+    Kb = bending_matrix(X, mesh.faces, mesh.inside, B)
+    keep = np.ones(Kb.shape[0])
+    keep[fixed] = 0.0
+    Kb_free = (sp.diags(keep) @ Kb @ sp.diags(keep)).tocsr()
+    pattern = _sparsity(mesh, h, fixed)
+    return Model(mesh, E, nu, t, B, float(k), G, area, creases, K, Kg, phi_c.astype(float),
+                 phi_cg.astype(float), fixed, Kb, Kb_free, pattern)
 
 
 def _local_dofs(nodes: np.ndarray) -> np.ndarray:
     return (3 * nodes[:, :, None] + np.arange(3)).reshape(len(nodes), 3 * nodes.shape[1])
 
 
-def _sparsity(mesh: Mesh, fixed: np.ndarray):
+def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray):
     ndof = 3 * mesh.n_vertices
-    blocks = [_local_dofs(mesh.faces), _local_dofs(mesh.hinges), _local_dofs(mesh.ghosts)]
+    blocks = [_local_dofs(mesh.faces), _local_dofs(hinges), _local_dofs(mesh.ghosts)]
     rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in blocks])
     cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in blocks])
     isfixed = np.zeros(ndof, bool)
@@ -179,10 +175,10 @@ def _sparsity(mesh: Mesh, fixed: np.ndarray):
 
 
 def hinge_angles(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Fold angles (radians, valley positive) of the hinges and of the mirror hinges."""
+    """Fold angles (radians, valley positive) of the crease hinges and of the mirror hinges."""
     from .hinge import fold_angle
 
-    h, g = model.mesh.hinges, model.mesh.ghosts
+    h, g = model.mesh.hinges[model.creases], model.mesh.ghosts
     phi = fold_angle(x[h[:, 0]], x[h[:, 1]], x[h[:, 2]], x[h[:, 3]])
     phig = fold_angle(x[g[:, 0]], x[g[:, 1]], x[g[:, 2]], _mirror(model, x[g[:, 2]]))
     return phi, phig
@@ -216,9 +212,9 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     mesh = model.mesh
     x = np.asarray(x, float).reshape(-1, 3)
     em, gm, Hm = membrane_energy(x, mesh.faces, model.G, model.area, model.E, model.nu, model.t, order)
-    h = mesh.hinges
-    scale = np.where(mesh.hinge_kind == CENTRAL, s_central,
-                     np.where(mesh.hinge_kind == TRANSVERSE, s_transverse, 0.0))
+    h = mesh.hinges[model.creases]
+    kinds = mesh.hinge_kind[model.creases]
+    scale = np.where(kinds == CENTRAL, s_central, s_transverse)
     dat = fold_angle_derivatives(x[h[:, 0]], x[h[:, 1]], x[h[:, 2]], x[h[:, 3]], hessian=order >= 2)
     eh, gh, Hh = hinge_energy(dat, model.K_hinge, scale * model.phi_c_hinge, order)
     g = mesh.ghosts
@@ -226,10 +222,11 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     datg = fold_angle_derivatives(x[g[:, 0]], x[g[:, 1]], x[g[:, 2]], _mirror(model, x[g[:, 2]]),
                                   hessian=order >= 2)
     eg, gg, Hg = hinge_energy(datg, model.K_ghost, gscale * model.phi_c_ghost, order)
-    kinds = mesh.hinge_kind
+    xf = x.ravel()
+    Kx = model.K_bend @ xf
     by_kind = {
         "membrane": float(em.sum()),
-        "bending": float(eh[kinds == BENDING].sum()),
+        "bending": float(0.5 * xf @ Kx),
         "crease_central": float(eh[kinds == CENTRAL].sum() + eg[mesh.ghost_kind == CENTRAL].sum()),
         "crease_transverse": float(eh[kinds == TRANSVERSE].sum() + eg[mesh.ghost_kind == TRANSVERSE].sum()),
     }
@@ -241,6 +238,7 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
         gg = gg @ _P_GHOST
     dofs = np.concatenate([_local_dofs(mesh.faces).ravel(), _local_dofs(h).ravel(), _local_dofs(g).ravel()])
     grad = np.bincount(dofs, weights=np.concatenate([gm.ravel(), gh.ravel(), gg.ravel()]), minlength=ndof)
+    grad += Kx
     grad[model.fixed] = 0.0
     if order == 1:
         return Evaluation(total, by_kind, grad, None)
@@ -252,5 +250,5 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     if len(model.fixed):
         # unit rows for the fixed DOFs, scaled like the rest of the matrix
         data[inv[len(vals):]] = float(np.mean(np.abs(data))) or 1.0
-    H = sp.csr_matrix((data, cols, indptr), shape=(ndof, ndof))
+    H = sp.csr_matrix((data, cols, indptr), shape=(ndof, ndof)) + model.K_bend_free
     return Evaluation(total, by_kind, grad, H)

@@ -1,12 +1,15 @@
 """Triangle meshes of the curved accordion whose edges follow every crease line.
 
 The sheet is cut by the crease lines (x = 0 and y = i w) into rectangular faces; each face
-is covered by a tensor grid of cells (graded: small next to the creases, larger inside the
-faces) and every cell is split into four triangles by a centre node ("crossed" or
-union-jack cells).  The crossed cell is the N5B8 panel of MERLIN2 (Liu & Paulino 2017,
-doi:10.1098/rspa.2017.0348) when a face is a single cell (``resolution='coarse'``), and is
-mirror-symmetric, which keeps the bending energy nearly independent of the direction of
-bending (measured in ``tests/sim/test_calibration.py``).
+is covered by a tensor grid of cells.  ``resolution='coarse'``: one cell per face split into
+four triangles by a centre node, the N5B8 panel of MERLIN2 (Liu & Paulino 2017,
+doi:10.1098/rspa.2017.0348).  ``medium``, ``fine`` or an ``h_mm``: a grid graded from small
+cells next to the creases and vertices to larger ones inside the faces, each cell split
+into two right triangles along alternating diagonals.  Right triangles make the cotangent
+Laplacian of the bending energy the 5-point stencil, exact on quadratics in every
+direction, so a cylinder stores the same energy at any angle to the mesh (measured in
+``tests/sim/test_calibration.py``; crossed cells of aspect ratio != 1 have obtuse triangles
+and failed that test).
 
 Units: mm.  Frame: the pattern's flat frame (x across, y along the central crease, z = 0).
 """
@@ -54,6 +57,10 @@ class Mesh:
         The mirror plane of a half model, mm.
     xs, ys : 1-D float ndarray
         Grid lines of the corner nodes; corner node (i, j) has index ``j * len(xs) + i``.
+    inside : (n,) bool ndarray
+        Vertices inside a face: neither on a crease line nor on the boundary.
+    cells : str
+        'crossed' or 'diagonal' (see :func:`grid_mesh`).
     """
 
     vertices: np.ndarray
@@ -69,6 +76,8 @@ class Mesh:
     mirror_y: float | None
     xs: np.ndarray
     ys: np.ndarray
+    inside: np.ndarray
+    cells: str = "crossed"
 
     @property
     def n_vertices(self) -> int:
@@ -134,14 +143,23 @@ def resolution_sizes(pattern: Pattern, resolution: str = "medium", h_mm: float |
     raise ValueError(f"resolution must be one of {RESOLUTIONS} or an h_mm, got {resolution!r}")
 
 
-def grid_mesh(xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Crossed-cell triangulation of the tensor grid xs x ys.
+def grid_mesh(xs: np.ndarray, ys: np.ndarray, cells: str = "crossed") -> tuple[np.ndarray, np.ndarray]:
+    """Triangulation of the tensor grid xs x ys.
+
+    Parameters
+    ----------
+    xs, ys : 1-D float arrays, mm
+    cells : {'crossed', 'diagonal'}
+        'crossed': four triangles per cell around a centre node (N5B8 panel);
+        'diagonal': two right triangles per cell, the diagonal alternating like a
+        union jack, so that no triangle is obtuse and the cotangent Laplacian is the
+        5-point stencil (see sim.bending).
 
     Returns
     -------
     vertices : (n, 3) float ndarray
-        Corner nodes first (index ``j * len(xs) + i``), then the cell centres.
-    faces : (4 (nx-1)(ny-1), 3) int ndarray, counter-clockwise from +z.
+        Corner nodes first (index ``j * len(xs) + i``), then the cell centres (crossed).
+    faces : (k, 3) int ndarray, counter-clockwise from +z.
     """
     xs, ys = np.asarray(xs, float), np.asarray(ys, float)
     nx, ny = len(xs), len(ys)
@@ -157,6 +175,13 @@ def grid_mesh(xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     b = a + 1
     c = a + nx + 1
     d = a + nx
+    if cells == "diagonal":
+        even = (i + j) % 2 == 0
+        t1 = np.where(even[:, None], np.column_stack([a, b, c]), np.column_stack([a, b, d]))
+        t2 = np.where(even[:, None], np.column_stack([a, c, d]), np.column_stack([b, c, d]))
+        return corners, np.concatenate([t1, t2])
+    if cells != "crossed":
+        raise ValueError(f"cells must be 'crossed' or 'diagonal', got {cells!r}")
     o = nx * ny + j * (nx - 1) + i
     faces = np.concatenate([np.column_stack(t) for t in ((a, b, o), (b, c, o), (c, d, o), (d, a, o))])
     return np.vstack([corners, centres]), faces
@@ -199,7 +224,8 @@ def _classify(vertices: np.ndarray, edges: np.ndarray, pattern: Pattern | None):
     return kind, sign, crease
 
 
-def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = None) -> Mesh:
+def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = None,
+               cells: str = "crossed") -> Mesh:
     """Mesh of the grid xs x ys with hinges classified by the pattern's creases.
 
     Parameters
@@ -210,8 +236,10 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
         Without it every hinge is a face hinge (a plain plate).
     mirror_y : float, optional
         The grid's top edge is a mirror plane (half model): its boundary edges become ghosts.
+    cells : {'crossed', 'diagonal'}
+        See :func:`grid_mesh`.
     """
-    vertices, faces = grid_mesh(xs, ys)
+    vertices, faces = grid_mesh(xs, ys, cells)
     hinges, boundary = _hinges(faces, len(vertices))
     kind, sign, crease = _classify(vertices, hinges, pattern)
     if mirror_y is not None:
@@ -221,8 +249,11 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
     else:
         ghosts = np.zeros((0, 3), int)
     gk, gs, gc = _classify(vertices, ghosts, pattern)
+    inside = np.ones(len(vertices), bool)
+    inside[boundary[:, :2].ravel()] = False
+    inside[hinges[kind != BENDING][:, :2].ravel()] = False
     return Mesh(vertices, faces, hinges, kind, sign, crease, ghosts, gk, gs, gc, mirror_y,
-                np.asarray(xs, float), np.asarray(ys, float))
+                np.asarray(xs, float), np.asarray(ys, float), inside, cells)
 
 
 def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
@@ -244,6 +275,7 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
     sizes = resolution_sizes(pattern, resolution, h_mm)
     l, w, N = pattern.l, pattern.w, pattern.N
     n_faces_y = (N + 1) // 2 if half else N + 1
+    cells = "crossed" if sizes is None else "diagonal"
     if sizes is None:
         xs = np.array([-l, 0.0, l])
         ys = w * np.arange(n_faces_y + 1, dtype=float)
@@ -255,4 +287,4 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
         ys = np.concatenate([[0.0]] + [i * w + yf[1:] for i in range(n_faces_y)])
         ys[np.arange(0, len(ys), len(yf) - 1)] = w * np.arange(n_faces_y + 1)
     mirror = n_faces_y * w if half else None
-    return build_mesh(xs, ys, pattern, mirror)
+    return build_mesh(xs, ys, pattern, mirror, cells)

@@ -1,0 +1,191 @@
+"""Newton's method with a backtracking line search and a sparse direct solver.
+
+Each iteration solves H d = -g with SuperLU (``scipy.sparse.linalg.splu``, MMD on A^T + A
+with diagonal pivoting, see :func:`superlu_solve`; PARDISO would be 2-4x faster per
+research/simulators.md but pulls a several-hundred-MB MKL wheel, and the factorisation is
+not the bottleneck at the sizes we run).
+When d is not a descent direction or H has negative curvature along d (H indefinite, e.g.
+near a saddle or a buckling point) the system is shifted, (H + lambda D) d = -g with D = |diag H| and lambda
+increased tenfold until d descends (Levenberg-Marquardt / Nocedal & Wright, Numerical
+Optimization, 2nd ed., section 3.4, "modified Newton").  The step is accepted by the Armijo
+rule on the energy (Nocedal & Wright Alg. 3.1, c1 = 1e-4, halving).
+
+Convergence criterion: ||g||_inf <= gtol (a force, N, on the free DOFs).  Failure is a
+result (``success=False`` with the residual), never an exception.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = ["NewtonResult", "newton", "superlu_solve"]
+
+log = logging.getLogger("creaselab.sim")
+
+ARMIJO_C1 = 1e-4
+MAX_HALVINGS = 40
+MAX_SHIFTS = 12
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    """Outcome of :func:`newton`.
+
+    Attributes
+    ----------
+    x : (n,) float ndarray
+        Last iterate.
+    success : bool
+    message : str
+    nit : int
+        Newton iterations done.
+    residual_norm : float
+        ||g||_inf at x, N.
+    energy : float
+        At x, N mm.
+    n_shifted : int
+        Iterations where negative curvature forced a shifted system.
+    history : list of dict
+        Per iteration: energy, residual, alpha (line-search step), shift.
+    t_solve, t_eval : float
+        Seconds spent in the linear solver and in energy evaluations.
+    """
+
+    x: np.ndarray
+    success: bool
+    message: str
+    nit: int
+    residual_norm: float
+    energy: float
+    n_shifted: int = 0
+    history: list = field(default_factory=list)
+    t_solve: float = 0.0
+    t_eval: float = 0.0
+
+    def __bool__(self) -> bool:
+        return bool(self.success)
+
+
+def superlu_solve(H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
+    """Solve H x = b with SuperLU: symmetric minimum-degree ordering and diagonal pivots.
+
+    SymmetricMode with diag_pivot_thresh = 0 keeps the fill of the symmetric ordering:
+    measured on a 4,000-DOF accordion Hessian (benchmarks/sim_speed_accuracy.py has the
+    numbers), 0.05 s against 0.15 s (COLAMD, partial pivoting) and 0.58 s (MMD, partial
+    pivoting).  If the diagonal pivots fail the factorisation is redone with pivoting.
+    """
+    A = sp.csc_matrix(H)
+    try:
+        lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+        x = lu.solve(b)
+        if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300):
+            return x
+    except RuntimeError:
+        pass
+    return spla.splu(A, permc_spec="COLAMD").solve(b)
+
+
+def newton(
+    fun: Callable,
+    energy: Callable,
+    x0: np.ndarray,
+    *,
+    gtol: float,
+    max_iter: int = 100,
+    solve: Callable = superlu_solve,
+    max_step: float | None = None,
+    deadline: float | None = None,
+) -> NewtonResult:
+    """Minimise an energy by Newton's method.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(x) -> (E, g, H)``: energy, gradient (n,), sparse Hessian (n, n), with any
+        fixed DOFs already eliminated (zero gradient, unit rows).
+    energy : callable
+        ``energy(x) -> E`` (cheaper, for the line search).
+    x0 : (n,) float ndarray
+    gtol : float
+        Converged when ||g||_inf <= gtol.
+    max_iter : int
+    solve : callable
+        ``solve(H, b) -> x``, a sparse direct solver.
+    max_step : float, optional
+        Largest change of one coordinate per iteration (same unit as x).
+    deadline : float, optional
+        ``time.perf_counter()`` value after which the iteration stops (not converged).
+    """
+    x = np.array(x0, float)
+    history = []
+    n_shift = 0
+    t_solve = t_eval = 0.0
+    t0 = time.perf_counter()
+    E, g, H = fun(x)
+    t_eval += time.perf_counter() - t0
+    res = float(np.max(np.abs(g)))
+    for it in range(max_iter + 1):
+        if res <= gtol:
+            return NewtonResult(x, True, f"converged: |g|_inf = {res:.3g} <= {gtol:.3g}", it, res, E,
+                                n_shift, history, t_solve, t_eval)
+        if it == max_iter:
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            return NewtonResult(x, False, f"timeout after {it} iterations, |g|_inf = {res:.3g}", it, res, E,
+                                n_shift, history, t_solve, t_eval)
+        t0 = time.perf_counter()
+        d, shift = _descent_direction(H, g, solve)
+        t_solve += time.perf_counter() - t0
+        n_shift += shift > 0
+        if max_step is not None:
+            big = np.max(np.abs(d))
+            if big > max_step:
+                d *= max_step / big
+        slope = float(g @ d)
+        alpha = 1.0
+        t0 = time.perf_counter()
+        for _ in range(MAX_HALVINGS):
+            E_new = energy(x + alpha * d)
+            if E_new <= E + ARMIJO_C1 * alpha * slope or abs(E_new - E) <= 1e-15 * abs(E):
+                break
+            alpha *= 0.5
+        else:
+            t_eval += time.perf_counter() - t0
+            return NewtonResult(x, False, f"line search failed at iteration {it}, |g|_inf = {res:.3g}", it,
+                                res, E, n_shift, history, t_solve, t_eval)
+        x = x + alpha * d
+        E, g, H = fun(x)
+        t_eval += time.perf_counter() - t0
+        res = float(np.max(np.abs(g)))
+        history.append({"energy": E, "residual": res, "alpha": alpha, "shift": shift})
+        log.debug("  newton %3d  E = %.9g  |g| = %.3e  alpha = %.3g  shift = %.2g", it + 1, E, res, alpha, shift)
+    return NewtonResult(x, False, f"not converged in {max_iter} iterations, |g|_inf = {res:.3g}", max_iter,
+                        res, E, n_shift, history, t_solve, t_eval)
+
+
+def _descent_direction(H, g, solve):
+    """Newton direction, shifted until it descends; returns (d, shift)."""
+    diag = np.abs(H.diagonal())
+    D = sp.diags(np.where(diag > 0, diag, 1.0))
+    shift = 0.0
+    gn = float(np.linalg.norm(g))
+    for _ in range(MAX_SHIFTS):
+        try:
+            d = solve(H + shift * D if shift else H, -g)
+        except RuntimeError:  # exactly singular
+            d = None
+        if d is not None and np.all(np.isfinite(d)):
+            dn = float(np.linalg.norm(d))
+            # descent, and positive curvature along d (else the step heads for a saddle)
+            if dn > 0 and float(g @ d) < -1e-12 * gn * dn and float(d @ (H @ d)) > 0:
+                return d, shift
+        shift = 1e-6 if shift == 0 else 10.0 * shift
+    return -g / (diag.mean() or 1.0), shift

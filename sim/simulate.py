@@ -1,0 +1,236 @@
+"""Fold a flat accordion sheet along the paper's protocol and return its equilibrium.
+
+mesh (sim.mesh) -> model (sim.assembly, sim.boundary) -> staged Newton (sim.protocol,
+sim.newton), with a stability check after each stage: the lowest eigenvalue of the
+Hessian is computed by shift-invert Lanczos (scipy ``eigsh``); if it is negative the state
+is a saddle, and the solver is restarted from the state pushed along that eigenvector
+(both signs tried, the lower energy kept).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from accordion.pattern import Pattern
+
+from .assembly import Model, build_model, evaluate
+from .boundary import rigid_constraints
+from .mesh import Mesh, accordion_mesh
+from .newton import NewtonResult, newton, superlu_solve
+from .protocol import folding_stages, substages
+
+__all__ = ["SimResult", "simulate", "make_model", "GTOL_REL"]
+
+log = logging.getLogger("creaselab.sim")
+
+# Newton converges when the largest nodal force is below GTOL_REL * k (pi - Psi0): k times
+# the fold angle is the crease moment per unit length (N mm / mm = N), the scale of the
+# nodal forces that fold the sheet.
+GTOL_REL = 1e-6
+# Negative-curvature test: an eigenvalue below -EIG_REL * B / h_min^2 * h_min^2 ... is taken
+# as a saddle; scale of a bending eigenvalue of one element, N/mm.
+EIG_REL = 1e-6
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Equilibrium of a folded accordion.
+
+    Attributes
+    ----------
+    pattern : Pattern
+    mesh : Mesh
+    model : Model
+    x : (n, 3) float ndarray, mm
+        Equilibrium positions of the mesh nodes (half model: the half y <= y_m).
+    success : bool
+    message : str
+    newton_iterations : int
+    residual_norm : float, N
+    energy : dict
+        N mm by kind, for the whole sheet (a half model's energy doubled).
+    stages : list of dict
+        Per stage: s_central, s_transverse, nit, residual, success.
+    saddle_escapes : int
+    t_solve, t_eval, elapsed : float, s
+    """
+
+    pattern: Pattern
+    mesh: Mesh
+    model: Model
+    x: np.ndarray
+    success: bool
+    message: str
+    newton_iterations: int
+    residual_norm: float
+    energy: dict
+    stages: list = field(default_factory=list)
+    saddle_escapes: int = 0
+    t_solve: float = 0.0
+    t_eval: float = 0.0
+    elapsed: float = 0.0
+
+    def __bool__(self) -> bool:
+        return bool(self.success)
+
+
+def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
+               half: bool | None = None, k: float | None = None) -> Model:
+    """Mesh and model of a pattern; ``half=None`` uses the half model for odd N."""
+    half = pattern.symmetric_half if half is None else half
+    mesh = accordion_mesh(pattern, resolution, h_mm, half=half)
+    fixed = rigid_constraints(mesh, pattern.l)
+    return build_model(mesh, E=pattern.E, nu=pattern.nu, t=pattern.t, psi0=pattern.psi0, S0=pattern.S0,
+                       k=k, fixed=fixed)
+
+
+def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None = None,
+             half: bool | None = None, k: float | None = None, n_steps: int = 5,
+             max_iter: int = 200, timeout: float | None = None, imperfection: float = 1e-3,
+             seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
+             model: Model | None = None) -> SimResult:
+    """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
+
+    Parameters
+    ----------
+    pattern : Pattern
+    resolution : {'coarse', 'medium', 'fine'}
+    h_mm : float, optional
+        Element size instead of a named resolution.
+    half : bool, optional
+        Half model (odd N only); default: half for odd N, full otherwise.
+    k : float, optional
+        Crease stiffness per unit length, N (default B / (2 S0)).
+    n_steps : int
+        Increments per crease family (5: the paper's 20% steps).
+    max_iter : int
+        Newton iterations allowed per stage.
+    timeout : float, optional
+        Wall-clock seconds for the whole folding; beyond it the result is not converged.
+    imperfection : float, mm
+        Amplitude of a seeded random out-of-plane perturbation of the flat sheet (breaks
+        the symmetries that would hide buckling).
+    seed : int
+    check_stability : bool
+        Look for negative curvature after each stage (up to ``max_dofs_stability`` DOFs).
+    """
+    t_start = time.perf_counter()
+    deadline = None if timeout is None else t_start + timeout
+    model = model or make_model(pattern, resolution, h_mm, half, k)
+    mesh = model.mesh
+    rng = np.random.default_rng(seed)
+    x = mesh.vertices.copy()
+    free_z = np.setdiff1d(np.arange(mesh.n_vertices) * 3 + 2, model.fixed)
+    x.ravel()[free_z] += imperfection * rng.uniform(-1.0, 1.0, len(free_z))
+    gtol = GTOL_REL * model.k * max(math.pi - pattern.psi0, 1e-3)
+    h_min = float(np.min(np.diff(mesh.ys)))
+    max_step = 0.25 * h_min if mesh.cells == "diagonal" else 0.25 * pattern.w
+    log.info("simulate: N=%d l=%g w=%g mm, %s model, %d nodes, %d free DOFs", pattern.N, pattern.l,
+             pattern.w, "half" if model.is_half else "full", mesh.n_vertices, model.n_dofs)
+    stages_log = []
+    nit = 0
+    t_solve = t_eval = 0.0
+    escapes = 0
+    prev = (0.0, 0.0)
+    res: NewtonResult | None = None
+    for stage in folding_stages(n_steps):
+        todo = [stage]
+        depth = 0
+        while todo:
+            target = todo.pop(0)
+            res = _solve_stage(model, x, target, gtol, max_iter, max_step, deadline)
+            nit += res.nit
+            t_solve += res.t_solve
+            t_eval += res.t_eval
+            if not res.success and depth < 3 and "timeout" not in res.message:
+                depth += 1
+                log.info("  stage %s failed (%s); splitting it", _fmt(target), res.message)
+                todo = substages(prev, target, 2) + todo
+                continue
+            if not res.success:
+                break
+            x = res.x.reshape(-1, 3)
+            prev = target
+            if check_stability and model.n_dofs <= max_dofs_stability:
+                x, r2, esc = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline)
+                escapes += esc
+                if r2 is not None:
+                    nit += r2.nit
+                    res = r2
+        stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": res.nit,
+                           "residual": res.residual_norm, "success": res.success})
+        log.info("stage central %3.0f%% transverse %3.0f%%: %s (%d its)", 100 * stage[0], 100 * stage[1],
+                 res.message, res.nit)
+        if not res.success:
+            x = res.x.reshape(-1, 3)
+            break
+    ev = evaluate(model, x, 1.0, 1.0, order=0)
+    factor = 2.0 if model.is_half else 1.0
+    energy = {kk: factor * v for kk, v in ev.by_kind.items()}
+    energy["total"] = factor * ev.energy
+    return SimResult(pattern, mesh, model, np.asarray(x).reshape(-1, 3), bool(res.success), res.message,
+                     nit, res.residual_norm, energy, stages_log, escapes, t_solve, t_eval,
+                     time.perf_counter() - t_start)
+
+
+def _fmt(stage):
+    return f"({100 * stage[0]:.0f}%, {100 * stage[1]:.0f}%)"
+
+
+def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline) -> NewtonResult:
+    sc, st = stage
+
+    def fun(v):
+        ev = evaluate(model, v.reshape(-1, 3), sc, st, order=2)
+        return ev.energy, ev.grad, ev.hess
+
+    def energy(v):
+        return evaluate(model, v.reshape(-1, 3), sc, st, order=0).energy
+
+    return newton(fun, energy, np.asarray(x).ravel(), gtol=gtol, max_iter=max_iter, solve=superlu_solve,
+                  max_step=max_step, deadline=deadline)
+
+
+def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0)):
+    """Lowest eigenvalue (N/mm) and mode of the Hessian on the free DOFs.
+
+    Shift-invert Lanczos about a small negative shift; returns (nan, None) if ARPACK fails.
+    """
+    import scipy.sparse.linalg as spla
+
+    H = evaluate(model, x, stage[0], stage[1], order=2).hess
+    scale = float(np.mean(np.abs(H.diagonal())))
+    try:
+        vals, vecs = spla.eigsh(H, k=1, sigma=-1e-8 * scale, which="LM", tol=1e-6, maxiter=2000)
+    except (spla.ArpackNoConvergence, RuntimeError, ValueError):
+        return math.nan, None
+    return float(vals[0]), vecs[:, 0]
+
+
+def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, max_escapes=2):
+    escapes = 0
+    res = None
+    B, hmin = model.B, float(np.min(np.diff(model.mesh.ys)))
+    threshold = -EIG_REL * B / hmin**2
+    for _ in range(max_escapes):
+        lam, v = lowest_mode(model, x, stage)
+        if not (lam < threshold) or v is None:
+            break
+        log.info("  negative curvature (lowest eigenvalue %.3g N/mm): leaving the saddle", lam)
+        v = v / np.max(np.abs(v)) * 0.1 * hmin
+        best = None
+        for sgn in (1.0, -1.0):
+            r = _solve_stage(model, x.ravel() + sgn * v, stage, gtol, max_iter, max_step, deadline)
+            if r.success and (best is None or r.energy < best.energy):
+                best = r
+        if best is None:
+            break
+        x = best.x.reshape(-1, 3)
+        res = best
+        escapes += 1
+    return x, res, escapes
