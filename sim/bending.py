@@ -2,7 +2,8 @@
 
 E_b = (B/2) sum_v |(L x)_v|^2 / A_v = (1/2) x^T K x,  K = B L^T M^-1 L  (per coordinate)
 
-with L the cotangent Laplacian of the flat rest mesh, A_v the circumcentric area of v, and the sum over vertices *inside* a face (not on a crease line
+with L the cotangent Laplacian of the flat rest mesh, A_v the circumcentric area of v,
+and the sum over vertices *inside* a face (not on a crease line
 nor on the sheet's boundary).  For an isometric deformation of a flat sheet (L x)_v is
 A_v times the mean-curvature normal 2 H n, so E_b approximates (B/2) int (2H)^2 dA, the
 plate energy (B/2) int (trS)^2 - 2(1-nu) det S of a developable surface (det S = 0).

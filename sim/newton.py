@@ -166,7 +166,8 @@ def newton(
         t_eval += time.perf_counter() - t0
         res = float(np.max(np.abs(g)))
         history.append({"energy": E, "residual": res, "alpha": alpha, "shift": shift})
-        log.debug("  newton %3d  E = %.9g  |g| = %.3e  alpha = %.3g  shift = %.2g", it + 1, E, res, alpha, shift)
+        log.debug("  newton %3d  E = %.9g  |g| = %.3e  alpha = %.3g  shift = %.2g",
+                  it + 1, E, res, alpha, shift)
     return NewtonResult(x, False, f"not converged in {max_iter} iterations, |g|_inf = {res:.3g}", max_iter,
                         res, E, n_shift, history, t_solve, t_eval)
 

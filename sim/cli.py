@@ -1,0 +1,176 @@
+"""``simulate-accordion``: fold a curved accordion and measure its equilibrium shape.
+
+Contract: shared/CONVENTIONS.md (flags, JSON keys, exit codes 0/2/3, ``error:`` lines).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+
+import numpy as np
+
+from accordion.cli import (
+    AnalysisError,
+    InputError,
+    add_pattern_args,
+    make_parser,
+    positive_float,
+    positive_int,
+    run,
+)
+from accordion.pattern import Pattern
+
+__all__ = ["main"]
+
+log = logging.getLogger("creaselab.sim")
+NMM_TO_J = 1e-3
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = make_parser("simulate-accordion", "Fold a curved accordion (elastic shell model) and measure R, "
+                    "Psi_edge, twist and the deformation regime of the equilibrium.")
+    add_pattern_args(p, required=True)
+    p.add_argument("--E-GPa", type=positive_float, default=4.0, help="Young modulus, GPa (4)")
+    p.add_argument("--nu", type=float, default=0.4, help="Poisson ratio (0.4)")
+    p.add_argument("--psi0-deg", type=positive_float, default=90.0, 
+                   help="rest angle of the creases, deg (90)")
+    p.add_argument("--S0-mm", type=positive_float, default=None, help="crease half-width, mm (3 t)")
+    p.add_argument("--k-N", type=positive_float, default=None,
+                   help="crease stiffness per unit length, N (default B / (2 S0))")
+    p.add_argument("--resolution", choices=["auto", "coarse", "medium", "fine"], default="auto",
+                   help="mesh: coarse (one N5B8-like cell per face), medium, fine (graded shell); auto")
+    p.add_argument("--h-mm", type=positive_float, default=None, 
+                   help="element size, mm (overrides --resolution)")
+    p.add_argument("--model", choices=["auto", "half", "full"], default="auto",
+                   help="half model (odd N only, mirror at crease (N+1)/2) or full; auto: half for odd N")
+    p.add_argument("--steps", type=positive_int, default=5, 
+                   help="folding increments per crease family (5: 20%%)")
+    p.add_argument("--max-iter", type=positive_int, default=200, help="Newton iterations per stage (200)")
+    p.add_argument("--timeout", type=positive_float, default=None, help="wall-clock limit of the folding, s")
+    p.add_argument("--seed", type=int, default=0, help="seed of the out-of-plane imperfection")
+    return p
+
+
+def _choose_resolution(args) -> tuple[str, str]:
+    if args.h_mm is not None:
+        return "h", f"--h-mm {args.h_mm} given"
+    if args.resolution != "auto":
+        return args.resolution, "requested"
+    return "medium", ("auto: medium, the coarsest mesh that can facet inside faces (coarse has one cell per "
+                      "face); the 1% R-convergence check of auto is not implemented yet")
+
+
+def _handler(args, out) -> dict:
+    from .simulate import simulate
+
+    try:
+        pattern = Pattern.from_mm_deg(args.N, args.l_mm, args.w_mm, args.t_mm, args.E_GPa, args.nu,
+                                      args.psi0_deg, args.S0_mm)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+    if args.model == "half" and not pattern.symmetric_half:
+        raise InputError(f"--model half needs an odd N (got N={pattern.N}); use --model full")
+    half = {"auto": None, "half": True, "full": False}[args.model]
+    resolution, reason = _choose_resolution(args)
+    res = simulate(pattern, "medium" if resolution == "h" else resolution, h_mm=args.h_mm, half=half,
+                   k=args.k_N, n_steps=args.steps, max_iter=args.max_iter, timeout=args.timeout,
+                   seed=args.seed)
+    if not res.success:
+        raise AnalysisError(f"the solver did not converge ({res.message}, residual {res.residual_norm:.3g} N "
+                            f"after {res.newton_iterations} Newton iterations); try --steps 10, a larger "
+                            "--max-iter or --timeout, or a coarser --resolution")
+    result = summarize(res, resolution, reason, args.h_mm)
+    _write_outputs(res, result, out)
+    return result
+
+
+def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | None = None) -> dict:
+    """The JSON result of a converged SimResult (shared/CONVENTIONS.md keys first)."""
+    from .observables import full_sheet, measure_R, psi_edge, twist_profile
+    from .regime import classify_regime
+
+    p = res.pattern
+    m, pts = measure_R(res)
+    x, X, faces, source = full_sheet(res)
+    twist = twist_profile(res)
+    regime = classify_regime(x, X, p, twist)
+    pe = psi_edge(res)
+    params = p.to_dict()
+    params.update({"resolution": resolution, "h_mm": h_mm, "model": "half" if res.model.is_half else "full",
+                   "k_N": res.model.k, "B_Nmm": res.model.B})
+    out = {
+        "params": params,
+        "R_mm": m.to_dict("mm")["R_mm"],
+        "regime": regime["regime"],
+        "crease_points": pts.tolist(),
+        "psi_edge_dev2_deg2": pe["psi_edge_dev2_deg2"],
+        "converged": bool(res.success),
+        "n_dofs": int(res.model.n_dofs),
+        "newton_iterations": int(res.newton_iterations),
+        "energy": {k: v * NMM_TO_J for k, v in res.energy.items()},
+        "energy_unit": "J, whole sheet",
+    }
+    out.update({k: v for k, v in m.to_dict("mm").items() if k not in out})
+    out.update({
+        "resolution": resolution,
+        "resolution_reason": reason,
+        "residual_norm_N": float(res.residual_norm),
+        "saddle_escapes": int(res.saddle_escapes),
+        "psi_edge_deg": pe["psi_edge_deg"],
+        "twist": twist,
+        "regime_evidence": regime,
+        "l_over_w": p.l / p.w,
+        "paper_regime_prediction": "I" if p.l < 1.5 * p.w else ("II" if p.l < 9 * p.w else "III"),
+        "stages": res.stages,
+        "time_linear_solver_s": res.t_solve,
+        "time_assembly_s": res.t_eval,
+        "warnings": list(m.warnings) + ([] if m.success else [m.message]),
+    })
+    return out
+
+
+def _write_outputs(res, result: dict, out) -> None:
+    if out.root is None:
+        return
+    from .export import crease_svg, fold_dict, ply_bytes, write_shape_png, write_vtu
+    from .hinge import fold_angle
+    from .mesh import _hinges
+    from .observables import full_sheet, mean_curvature
+
+    x, X, faces, source = full_sheet(res)
+    H = mean_curvature(x, X, faces, res.mesh.inside[source])
+    out.write_bytes("state.ply", ply_bytes(x, faces, H))
+    out.write_json("result.json", result)
+    title = (f"N={res.pattern.N} l={res.pattern.l:g} w={res.pattern.w:g} mm  R="
+             f"{result['R_mm'] if result['R_mm'] is None else round(result['R_mm'], 2)} mm")
+    out.write_with("shape.png", lambda path: write_shape_png(path, x, faces, H, title))
+    try:
+        out.write_with("state.vtu", lambda path: write_vtu(path, x, faces, H))
+    except ImportError:
+        log.warning("meshio not installed: state.vtu not written")
+    hinges, boundary = _hinges(faces, len(x))
+    phi = np.degrees(fold_angle(x[hinges[:, 0]], x[hinges[:, 1]], x[hinges[:, 2]], x[hinges[:, 3]]))
+    on_crease = ~(res.mesh.inside[source][hinges[:, 0]] | res.mesh.inside[source][hinges[:, 1]])
+    # an edge is a crease edge when both ends are crease/boundary vertices and it is folded
+    assign = ["F"] * len(hinges)
+    for e in np.flatnonzero(on_crease & (np.abs(phi) > 5.0)):
+        assign[e] = "V" if phi[e] > 0 else "M"
+    edges = np.vstack([hinges[:, :2], boundary[:, :2]])
+    assign += ["B"] * len(boundary)
+    flat = np.array(assign[: len(hinges)]) == "F"
+    fold = np.concatenate([np.where(flat, 0.0, phi), np.zeros(len(boundary))])
+    import json
+
+    out.write_text("state.fold", json.dumps(fold_dict(x, X, edges, assign, fold, faces)))
+    out.write_text("pattern.svg", crease_svg(res.pattern))
+
+
+def main(argv=None) -> int:
+    """Entry point of ``simulate-accordion``; returns the exit code."""
+    return run(_parser(), _handler, argv)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
+

@@ -1,0 +1,185 @@
+"""What the paper measures on an equilibrium shape, computed from the shape alone.
+
+* R: the central crease (its mesh nodes, ordered) -> SVD plane -> circle fit, through the
+  shared :func:`accordion.measure.measure_crease` (also vertices, turning angles, Eq. 1).
+* Psi_edge: opening angle pi - |phi| of every transverse crease on its last mesh edge at the
+  free edge, and mean (Psi_edge - Psi0)^2 (paper Fig. 5b).
+* eta(s) (paper Eq. 4): along the face next to the middle transverse crease, the angle
+  d phi between the deformed images of the initially parallel lines x = s and x = s + ds
+  (segments across the face, from one transverse crease to the next), eta = w dphi / ds.
+* H per vertex: -(L x) . n / (2 A) with the rest cotan Laplacian (sim.bending), positive for
+  a sphere seen from outside with the normal on the sheet's +z side; crease and boundary
+  vertices take the mean of their inside neighbours.
+* Regime: decided from these shape numbers (sim.regime), never from l / w.
+
+All lengths mm, angles radians inside, degrees in ``to_dict`` outputs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from accordion.measure import measure_crease
+
+from .assembly import hinge_angles
+from .bending import cotan_laplacian
+from .mesh import TRANSVERSE
+
+__all__ = ["full_sheet", "central_crease", "measure_R", "psi_edge", "twist_profile", "mean_curvature"]
+
+
+def full_sheet(result) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The whole sheet: a half model mirrored across its mirror plane.
+
+    Returns
+    -------
+    x : (n', 3) float ndarray, mm
+        Equilibrium positions.
+    X : (n', 3) float ndarray, mm
+        Rest (flat) positions.
+    faces : (m', 3) int ndarray, counter-clockwise in the rest sheet.
+    source : (n',) int ndarray
+        Index of the solved node each full-sheet node comes from (``mesh.inside[source]``
+        marks the full sheet's inside vertices).
+    """
+    mesh, x = result.mesh, result.x
+    X = mesh.vertices
+    n = len(X)
+    if mesh.mirror_y is None:
+        return x.copy(), X.copy(), mesh.faces.copy(), np.arange(n)
+    ym = mesh.mirror_y
+    on = np.abs(X[:, 1] - ym) < 1e-9
+    off = np.flatnonzero(~on)
+    new_index = np.arange(n)
+    new_index[off] = n + np.arange(len(off))
+    xm = x[off].copy()
+    xm[:, 1] = 2 * ym - xm[:, 1]
+    Xm = X[off].copy()
+    Xm[:, 1] = 2 * ym - Xm[:, 1]
+    fm = new_index[mesh.faces][:, ::-1]
+    return (np.vstack([x, xm]), np.vstack([X, Xm]), np.vstack([mesh.faces, fm]),
+            np.concatenate([np.arange(n), off]))
+
+
+def central_crease(x: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Equilibrium central-crease nodes (rest x = 0), ordered by rest y; (k, 3) mm."""
+    idx = np.flatnonzero(np.abs(X[:, 0]) < 1e-9)
+    return x[idx[np.argsort(X[idx, 1])]]
+
+
+def measure_R(result):
+    """CreaseMeasurement of the central crease (accordion.measure) and the points used."""
+    x, X, _, _ = full_sheet(result)
+    pts = central_crease(x, X)
+    l = result.pattern.l
+    edges = (np.abs(np.abs(X[:, 0]) - l) < 1e-9)
+    towards = x[edges].mean(axis=0) - pts.mean(axis=0)
+    m = measure_crease(pts, N=result.pattern.N, w=result.pattern.w, towards=towards)
+    return m, pts
+
+
+def psi_edge(result) -> dict:
+    """Opening angle of each transverse crease at the free edges.
+
+    Returns
+    -------
+    dict with ``psi_edge_deg`` ({crease index: [left, right]}, degrees, the whole sheet),
+    ``psi_edge_dev2_deg2`` (mean of (Psi_edge - Psi0)^2 over all halves, deg^2).
+    """
+    model, mesh, pattern = result.model, result.mesh, result.pattern
+    phi, phig = hinge_angles(model, result.x)
+    X = mesh.vertices
+    l = pattern.l
+    out: dict[int, list] = {}
+
+    def collect(edges, angles, crease, kind):
+        for sel in np.flatnonzero(kind == TRANSVERSE):
+            a, b = edges[sel, 0], edges[sel, 1]
+            xe = max(abs(X[a, 0]), abs(X[b, 0]))
+            if abs(xe - l) < 1e-9:
+                side = 0 if X[a, 0] + X[b, 0] < 0 else 1
+                out.setdefault(int(crease[sel]), [math.nan, math.nan])[side] = math.degrees(
+                    math.pi - abs(angles[sel]))
+
+    h = mesh.hinges[model.creases]
+    collect(h, phi, mesh.hinge_crease[model.creases], mesh.hinge_kind[model.creases])
+    collect(mesh.ghosts, phig, mesh.ghost_crease, mesh.ghost_kind)
+    if mesh.mirror_y is not None:  # crease i mirrors crease N + 1 - i, sides unchanged
+        for i in list(out):
+            j = pattern.N + 1 - i
+            if j not in out:
+                out[j] = list(out[i])
+    psi0 = pattern.psi0_deg
+    vals = np.array([v for i in sorted(out) for v in out[i]], float)
+    dev2 = float(np.nanmean((vals - psi0) ** 2)) if vals.size else None
+    return {"psi_edge_deg": {str(i): out[i] for i in sorted(out)}, "psi_edge_dev2_deg2": dev2}
+
+
+def twist_profile(result) -> dict:
+    """eta(s) = w dphi/ds along the face next to the middle transverse crease (Eq. 4).
+
+    Returns
+    -------
+    dict with ``s_mm`` (mid points, distance to the vertex along the crease) and
+    ``eta_left``, ``eta_right`` (dimensionless; w dphi/ds with dphi in radians), or
+    None values when the face has fewer than two cells across.
+    """
+    mesh, x, p = result.mesh, result.x, result.pattern
+    m = (p.N + 1) // 2
+    j_hi = int(np.argmin(np.abs(mesh.ys - m * p.w)))
+    j_lo = int(np.argmin(np.abs(mesh.ys - (m - 1) * p.w)))
+    out = {"s_mm": None, "eta_left": None, "eta_right": None}
+    i0 = int(np.argmin(np.abs(mesh.xs)))
+    for key, cols in (("eta_right", range(i0, len(mesh.xs))), ("eta_left", range(i0, -1, -1))):
+        cols = list(cols)
+        if len(cols) < 2:
+            continue
+        d = np.array([x[mesh.corner(i, j_hi)] - x[mesh.corner(i, j_lo)] for i in cols])
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        ang = np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0))
+        s = np.abs(mesh.xs[cols])
+        out[key] = (p.w * ang / np.diff(s)).tolist()
+        if key == "eta_right":
+            out["s_mm"] = (0.5 * (s[1:] + s[:-1])).tolist()
+    return out
+
+
+def mean_curvature(x: np.ndarray, X: np.ndarray, faces: np.ndarray,
+                   inside: np.ndarray | None = None) -> np.ndarray:
+    """Per-vertex mean curvature H = (k1 + k2)/2, 1/mm (see module docstring for the sign).
+
+    Parameters
+    ----------
+    x : (n, 3) float ndarray, mm
+        Deformed positions.
+    X : (n, 3) float ndarray, mm
+        Flat rest positions.
+    faces : (m, 3) int ndarray
+    inside : (n,) bool ndarray, optional
+        Vertices inside faces (``Mesh.inside``); default: the interior vertices of the mesh.
+        The others (creases, boundary) take the mean H of their inside neighbours.
+
+    Returns
+    -------
+    (n,) float ndarray, 1/mm (NaN where no inside neighbour exists).
+    """
+    L, area = cotan_laplacian(X, faces)
+    n = len(X)
+    tri = x[faces]
+    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    vn = np.zeros((n, 3))
+    for k in range(3):
+        np.add.at(vn, faces[:, k], fn)
+    vn /= np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-300)
+    H = -np.sum((L @ x) * vn, axis=1) / (2.0 * np.maximum(area, 1e-300))
+    if inside is None:
+        inside = np.abs(L @ X).max(axis=1) < 1e-9 * max(np.abs(X).max(), 1.0)
+    bad = ~np.asarray(inside, bool)
+    A = (L != 0).astype(float)
+    num = A @ np.where(bad, 0.0, H)
+    den = A @ (~bad).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fill = np.where(den > 0, num / den, np.nan)
+    return np.where(bad, fill, H)
