@@ -32,6 +32,7 @@ from .bending import bending_matrix
 from .hinge import fold_angle_derivatives, hinge_energy
 from .membrane import membrane_energy, rest_shape
 from .mesh import BENDING, CENTRAL, TRANSVERSE, Mesh
+from .plate import plate_energy, plate_stencils
 
 __all__ = ["Model", "Evaluation", "build_model", "evaluate", "hinge_angles"]
 
@@ -55,15 +56,19 @@ class Model:
         Plate bending modulus (N mm) and crease stiffness per length (N).
     G, area : membrane rest data, see :func:`sim.membrane.rest_shape`.
     creases : (c,) int ndarray
-        Indices into ``mesh.hinges`` of the crease hinges.
+        Indices into ``mesh.hinges`` of the crease hinges, then of the face hinges along
+        the free boundary (see ``_boundary_face_hinges``).
     K_hinge, K_ghost : (c,), (g,) float ndarray, N mm
         Crease hinge stiffnesses.
     phi_c_hinge, phi_c_ghost : (c,), (g,) float ndarray, radians
         Fully folded rest angles.
     K_bend : (3n, 3n) CSR matrix, N/mm
-        Face bending stiffness (energy (1/2) x^T K x).
+        Face bending stiffness (energy (1/2) x^T K x) of crossed-cell (coarse) meshes;
+        zero on grid meshes, which use ``plate``.
     K_bend_free : (3n, 3n) CSR matrix
         The same with the fixed rows and columns zeroed (its Hessian contribution).
+    plate : (nodes, coef, area) or None
+        Kirchhoff plate stencils (sim.plate) of grid ("diagonal") meshes.
     fixed : (f,) int ndarray
         Constrained DOF indices (3 * node + component).
     """
@@ -84,6 +89,7 @@ class Model:
     fixed: np.ndarray
     K_bend: sp.csr_matrix
     K_bend_free: sp.csr_matrix
+    plate: tuple | None
     _pattern: tuple
 
     @property
@@ -131,30 +137,61 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     X = mesh.vertices
     G, area = rest_shape(X, mesh.faces)
     creases = np.flatnonzero(mesh.hinge_kind != BENDING)
+    creases = np.concatenate([creases, _boundary_face_hinges(mesh)])
     h = mesh.hinges[creases]
-    K = k * np.linalg.norm(X[h[:, 1]] - X[h[:, 0]], axis=1)
+    elen = np.linalg.norm(X[h[:, 1]] - X[h[:, 0]], axis=1)
+    A12 = 0.5 * (np.linalg.norm(np.cross(X[h[:, 1]] - X[h[:, 0]], X[h[:, 2]] - X[h[:, 0]]), axis=1)
+                 + np.linalg.norm(np.cross(X[h[:, 0]] - X[h[:, 1]], X[h[:, 3]] - X[h[:, 1]]), axis=1))
+    K = np.where(mesh.hinge_kind[creases] == BENDING, B * elen**2 / A12, k * elen)
     gl = np.linalg.norm(X[mesh.ghosts[:, 1]] - X[mesh.ghosts[:, 0]], axis=1)
     Kg = np.where(mesh.ghost_kind == BENDING, 0.0, 0.5 * k * gl)  # half of the mirrored hinge
     fold = np.pi - psi0
     phi_c = -mesh.hinge_sign[creases] * fold
     phi_cg = -mesh.ghost_sign * fold
     fixed = np.asarray(fixed, int)
-    Kb = bending_matrix(X, mesh.faces, mesh.inside, B)
+    if mesh.cells == "diagonal":
+        plate = plate_stencils(mesh)
+        Kb = sp.csr_matrix((3 * mesh.n_vertices, 3 * mesh.n_vertices))
+    else:
+        plate = None
+        Kb = bending_matrix(X, mesh.faces, mesh.inside, B)
     keep = np.ones(Kb.shape[0])
     keep[fixed] = 0.0
     Kb_free = (sp.diags(keep) @ Kb @ sp.diags(keep)).tocsr()
-    pattern = _sparsity(mesh, h, fixed)
+    pattern = _sparsity(mesh, h, fixed, None if plate is None else plate[0])
     return Model(mesh, E, nu, t, B, float(k), G, area, creases, K, Kg, phi_c.astype(float),
-                 phi_cg.astype(float), fixed, Kb, Kb_free, pattern)
+                 phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern)
+
+
+def _boundary_face_hinges(mesh: Mesh) -> np.ndarray:
+    """Face hinges touching a free-boundary vertex.
+
+    The bending stencils (sim.bending) leave out boundary vertices, and near a corner an
+    inside vertex has two boundary neighbours: one combination of their out-of-plane motions
+    would cost nothing (measured: two zero eigenvalues per corner of a plate).  Face edges
+    touching the free boundary therefore also get discrete-shell dihedral hinges
+    K = B |e|^2 / (A1 + A2) (Grinspun et al. 2003; with (K/2) phi^2 this weight stores
+    (B/2) c^2 on a cylinder across a right-triangle grid, research/simulators.md).  This
+    stiffens a one-element strip along the free edges, an O(h) error that vanishes under
+    refinement.
+    """
+    free = ~mesh.inside.copy()
+    free[mesh.hinges[mesh.hinge_kind != BENDING, :2].ravel()] = False
+    free[mesh.ghosts[:, :2].ravel()] = False
+    face = np.flatnonzero(mesh.hinge_kind == BENDING)
+    h = mesh.hinges[face]
+    return face[free[h].any(axis=1)]
 
 
 def _local_dofs(nodes: np.ndarray) -> np.ndarray:
     return (3 * nodes[:, :, None] + np.arange(3)).reshape(len(nodes), 3 * nodes.shape[1])
 
 
-def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray):
+def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=None):
     ndof = 3 * mesh.n_vertices
     blocks = [_local_dofs(mesh.faces), _local_dofs(hinges), _local_dofs(mesh.ghosts)]
+    if plate_nodes is not None:
+        blocks.append(_local_dofs(plate_nodes))
     rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in blocks])
     cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in blocks])
     isfixed = np.zeros(ndof, bool)
@@ -222,9 +259,14 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     eg, gg, Hg = hinge_energy(datg, model.K_ghost, gscale * model.phi_c_ghost, order)
     xf = x.ravel()
     Kx = model.K_bend @ xf
+    if model.plate is not None:
+        ep, gp, Hp = plate_energy(x, *model.plate, model.B, model.nu, order)
+        pdofs = _local_dofs(model.plate[0])
+    else:
+        ep, gp, Hp, pdofs = np.zeros(0), np.zeros((0, 27)), np.zeros((0, 27, 27)), np.zeros((0, 27), int)
     by_kind = {
         "membrane": float(em.sum()),
-        "bending": float(0.5 * xf @ Kx),
+        "bending": float(0.5 * xf @ Kx + eh[kinds == BENDING].sum() + ep.sum()),
         "crease_central": float(eh[kinds == CENTRAL].sum() + eg[mesh.ghost_kind == CENTRAL].sum()),
         "crease_transverse": float(eh[kinds == TRANSVERSE].sum() + eg[mesh.ghost_kind == TRANSVERSE].sum()),
     }
@@ -234,8 +276,10 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     ndof = 3 * mesh.n_vertices
     if len(g):
         gg = gg @ _P_GHOST
-    dofs = np.concatenate([_local_dofs(mesh.faces).ravel(), _local_dofs(h).ravel(), _local_dofs(g).ravel()])
-    grad = np.bincount(dofs, weights=np.concatenate([gm.ravel(), gh.ravel(), gg.ravel()]), minlength=ndof)
+    dofs = np.concatenate([_local_dofs(mesh.faces).ravel(), _local_dofs(h).ravel(), _local_dofs(g).ravel(),
+                           pdofs.ravel()])
+    grad = np.bincount(dofs, weights=np.concatenate([gm.ravel(), gh.ravel(), gg.ravel(), gp.ravel()]),
+                       minlength=ndof)
     grad += Kx
     grad[model.fixed] = 0.0
     if order == 1:
@@ -243,7 +287,8 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     if len(g):
         Hg = np.einsum("ai,gab,bj->gij", _P_GHOST, Hg, _P_GHOST)
     keep, inv, cols, indptr, nnz = model._pattern
-    vals = np.concatenate([Hm.ravel(), Hh.ravel(), Hg.ravel()])[keep]
+    vals = np.concatenate([Hm.ravel(), Hh.ravel(), Hg.ravel()] + ([Hp.ravel()] if model.plate is not None
+                                                                    else []))[keep]
     data = np.bincount(inv, weights=np.concatenate([vals, np.zeros(len(model.fixed))]), minlength=nnz)
     if len(model.fixed):
         # unit rows for the fixed DOFs, scaled like the rest of the matrix

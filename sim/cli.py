@@ -33,20 +33,20 @@ def _parser() -> argparse.ArgumentParser:
     add_pattern_args(p, required=True)
     p.add_argument("--E-GPa", type=positive_float, default=4.0, help="Young modulus, GPa (4)")
     p.add_argument("--nu", type=float, default=0.4, help="Poisson ratio (0.4)")
-    p.add_argument("--psi0-deg", type=positive_float, default=90.0, 
+    p.add_argument("--psi0-deg", type=positive_float, default=90.0,
                    help="rest angle of the creases, deg (90)")
     p.add_argument("--S0-mm", type=positive_float, default=None, help="crease half-width, mm (3 t)")
     p.add_argument("--k-N", type=positive_float, default=None,
                    help="crease stiffness per unit length, N (default B / (2 S0))")
     p.add_argument("--resolution", choices=["auto", "coarse", "medium", "fine"], default="auto",
                    help="mesh: coarse (one N5B8-like cell per face), medium, fine (graded shell); auto")
-    p.add_argument("--h-mm", type=positive_float, default=None, 
+    p.add_argument("--h-mm", type=positive_float, default=None,
                    help="element size, mm (overrides --resolution)")
     p.add_argument("--model", choices=["auto", "half", "full"], default="auto",
                    help="half model (odd N only, mirror at crease (N+1)/2) or full; auto: half for odd N")
-    p.add_argument("--steps", type=positive_int, default=5, 
+    p.add_argument("--steps", type=positive_int, default=5,
                    help="folding increments per crease family (5: 20%%)")
-    p.add_argument("--max-iter", type=positive_int, default=200, help="Newton iterations per stage (200)")
+    p.add_argument("--max-iter", type=positive_int, default=500, help="Newton iterations per stage (500)")
     p.add_argument("--timeout", type=positive_float, default=None, help="wall-clock limit of the folding, s")
     p.add_argument("--seed", type=int, default=0, help="seed of the out-of-plane imperfection")
     return p

@@ -66,6 +66,9 @@ class _Dual:
         return _Dual(self.v * inv, (self.d - (self.v * inv)[:, None, :] * o.d) * inv[:, None, :])
 
     def scale(self, c):
+        """Multiply by a constant: a float or an (h, 1) / (h, k) array."""
+        if isinstance(c, np.ndarray) and c.ndim == 2:
+            return _Dual(self.v * c, self.d * c[:, None, :])
         return _Dual(self.v * c, self.d * c)
 
 

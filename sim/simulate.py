@@ -91,7 +91,7 @@ def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None 
 
 def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None = None,
              half: bool | None = None, k: float | None = None, n_steps: int = 5,
-             max_iter: int = 200, timeout: float | None = None, imperfection: float = 1e-3,
+             max_iter: int = 500, timeout: float | None = None, imperfection: float = 1e-3,
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
              model: Model | None = None) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
