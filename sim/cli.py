@@ -43,7 +43,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--h-mm", type=positive_float, default=None,
                    help="element size, mm (overrides --resolution)")
     p.add_argument("--model", choices=["auto", "half", "full"], default="auto",
-                   help="half model (odd N only, mirror at crease (N+1)/2) or full; auto: half for odd N")
+                   help="half model (odd N only, mirror at crease (N+1)/2) or full; auto: half for odd N "
+                   "except on the coarse mesh")
     p.add_argument("--steps", type=positive_int, default=5,
                    help="folding increments per crease family (5: 20%%)")
     p.add_argument("--max-iter", type=positive_int, default=500, help="Newton iterations per stage (500)")

@@ -81,8 +81,15 @@ class SimResult:
 
 def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
                half: bool | None = None, k: float | None = None) -> Model:
-    """Mesh and model of a pattern; ``half=None`` uses the half model for odd N."""
-    half = pattern.symmetric_half if half is None else half
+    """Mesh and model of a pattern.
+
+    ``half=None``: the half model for odd N on shell meshes, the full model on the coarse
+    mesh (measured: N=13 l=60 w=14.3 coarse, the half model left creases 4-5 unfolded, mean
+    (Psi_edge - Psi0)^2 = 1489 deg^2 and 24x the full model's energy; on medium meshes half and
+    full agree, tests/sim/test_simulate.py).
+    """
+    if half is None:
+        half = pattern.symmetric_half and (resolution != "coarse" or h_mm is not None)
     mesh = accordion_mesh(pattern, resolution, h_mm, half=half)
     fixed = rigid_constraints(mesh, pattern.l)
     return build_model(mesh, E=pattern.E, nu=pattern.nu, t=pattern.t, psi0=pattern.psi0, S0=pattern.S0,
@@ -103,7 +110,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     h_mm : float, optional
         Element size instead of a named resolution.
     half : bool, optional
-        Half model (odd N only); default: half for odd N, full otherwise.
+        Half model (odd N only); default: see :func:`make_model`.
     k : float, optional
         Crease stiffness per unit length, N (default B / (2 S0)).
     n_steps : int

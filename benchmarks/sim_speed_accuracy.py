@@ -1,0 +1,99 @@
+"""Speed and accuracy of the accordion simulator versus mesh resolution.
+
+For a few geometries and resolutions: R, wall time, DOFs, Newton iterations and the share
+of time in the sparse linear solver; a log-log chart of time against DOFs and of R against
+element size.  Writes benchmarks/results/sim_speed_accuracy.csv and .png.
+
+    .venv/bin/python benchmarks/sim_speed_accuracy.py [--quick] [--timeout S]
+
+Numbers depend on the machine (the committed ones: 2 shared cores); rerun before quoting.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from accordion.pattern import Pattern
+from sim.observables import measure_R
+from sim.simulate import simulate
+
+OUT = Path(__file__).parent / "results"
+
+GEOMETRIES = [
+    dict(N=3, l=20.0, w=14.3),
+    dict(N=5, l=20.0, w=10.0),
+    dict(N=7, l=30.0, w=14.3),
+]
+# (label, resolution, h_mm as a multiple of w or None)
+RESOLUTIONS = [("coarse", "coarse", None), ("h=w/1.5", None, 1 / 1.5), ("h=w/2.2", None, 1 / 2.2),
+               ("medium", "medium", None)]
+
+
+def run_one(geom, label, resolution, h_rel, timeout):
+    p = Pattern(**geom)
+    h_mm = None if h_rel is None else h_rel * p.w
+    t0 = time.perf_counter()
+    res = simulate(p, resolution or "medium", h_mm=h_mm, timeout=timeout)
+    wall = time.perf_counter() - t0
+    R = measure_R(res)[0].R if res.success else math.nan
+    h_eff = p.w / 3.0 if label == "medium" else (h_mm if h_mm is not None else max(p.l, p.w))
+    return {"N": p.N, "l_mm": p.l, "w_mm": p.w, "resolution": label, "h_max_mm": h_eff,
+            "n_dofs": res.model.n_dofs, "converged": res.success, "R_mm": R, "wall_s": wall,
+            "newton_iterations": res.newton_iterations, "solver_s": res.t_solve, "assembly_s": res.t_eval,
+            "solver_share": res.t_solve / wall if wall > 0 else math.nan}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="first geometry only")
+    ap.add_argument("--timeout", type=float, default=240.0, help="per run, s")
+    args = ap.parse_args()
+    OUT.mkdir(exist_ok=True)
+    rows = []
+    for geom in GEOMETRIES[:1] if args.quick else GEOMETRIES:
+        for label, resolution, h_rel in RESOLUTIONS:
+            r = run_one(geom, label, resolution, h_rel, args.timeout)
+            rows.append(r)
+            print(", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()),
+                  flush=True)
+            with open(OUT / "sim_speed_accuracy.csv", "w", newline="") as fh:
+                wr = csv.DictWriter(fh, fieldnames=list(rows[0]))
+                wr.writeheader()
+                wr.writerows(rows)
+    _plot(rows)
+
+
+def _plot(rows):
+    from accordion.plots import figure
+
+    fig = figure(figsize=(10, 4), dpi=110)
+    ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for key in sorted({(r["N"], r["l_mm"], r["w_mm"]) for r in rows}):
+        sel = [r for r in rows if (r["N"], r["l_mm"], r["w_mm"]) == key and r["converged"]]
+        if not sel:
+            continue
+        lab = f"N={key[0]} l={key[1]:g} w={key[2]:g}"
+        d = np.array([r["n_dofs"] for r in sel])
+        t = np.array([r["wall_s"] for r in sel])
+        ax1.loglog(d, t, "o-", label=lab)
+        ax2.plot([r["h_max_mm"] / r["w_mm"] for r in sel], [r["R_mm"] for r in sel], "o-", label=lab)
+    ax1.set_xlabel("free DOFs")
+    ax1.set_ylabel("wall time (s)")
+    ax1.set_title("time vs DOFs (2 shared cores)")
+    ax1.legend(fontsize=7)
+    ax2.set_xscale("log")
+    ax2.set_xlabel("largest element size / w (coarse: one cell per face)")
+    ax2.set_ylabel("R (mm)")
+    ax2.set_title("R vs resolution")
+    fig.tight_layout()
+    fig.savefig(OUT / "sim_speed_accuracy.png")
+
+
+if __name__ == "__main__":
+    main()
