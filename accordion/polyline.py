@@ -24,6 +24,7 @@ import numpy as np
 
 __all__ = [
     "arc_length",
+    "densify",
     "resample",
     "turning_angles",
     "Segmentation",
@@ -77,6 +78,31 @@ def resample(points: np.ndarray, n: int) -> np.ndarray:
     s, P = s[keep], P[keep]
     t = np.linspace(0.0, s[-1], int(n))
     return np.column_stack([np.interp(t, s, P[:, j]) for j in range(P.shape[1])])
+
+
+def densify(points: np.ndarray, per_segment: int = 20) -> np.ndarray:
+    """Insert points along each segment of a polyline, keeping its nodes.
+
+    The paper's R is the best-fit circle of the *densely sampled* crease; a mesh's
+    crease nodes (e.g. only the vertices on a coarse mesh) weight the kinks too much
+    (the vertex circle R_v instead of R_v (1 - phi^2/12)).
+
+    Parameters
+    ----------
+    points : (m, d) float ndarray
+    per_segment : int
+        Points per segment (the segment's start included, its end not).
+
+    Returns
+    -------
+    ((m - 1) * per_segment + 1, d) float ndarray
+    """
+    P = np.asarray(points, dtype=float)
+    if P.shape[0] < 2:
+        return P.copy()
+    t = np.arange(per_segment) / per_segment
+    D = (P[:-1, None, :] + t[None, :, None] * (P[1:] - P[:-1])[:, None, :]).reshape(-1, P.shape[1])
+    return np.vstack([D, P[-1:]])
 
 
 def turning_angles(vertices: np.ndarray) -> np.ndarray:

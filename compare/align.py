@@ -94,11 +94,13 @@ class CurveAlignment:
     transform : Similarity
         Takes the simulated crease (in its plane, mm) to the experiment's frame.
     sim_aligned : (n, 2) float ndarray
+        Closest points of the aligned simulated crease to ``exp_resampled``.
     exp_resampled : (n, 2) float ndarray
     s : (n,) float ndarray
         Arc length along the experimental crease (its units).
     residual : (n,) float ndarray
-        Signed distance exp - sim along the experimental crease's normal.
+        Signed distance of each experimental point to the aligned simulated crease,
+        along the latter's normal (closest point).
     rms : float
     reversed : bool
         Whether the simulated crease was traversed backwards to match.
@@ -154,10 +156,30 @@ def align_curves(sim: np.ndarray, exp: np.ndarray, *, n: int = 400, scale: bool 
             if best is None or r < best[0]:
                 best = (r, T, Y, rev, mirror)
     r, T, Y, rev, mirror = best
-    tang = np.gradient(E, axis=0)
+    A = (S[::-1] if rev else S) * ([1, -1] if mirror else [1, 1])
+    # Refine by ICP on closest points (the two curves need not cover the same extent:
+    # a photographed crease loses a few px at its ends).
+    from scipy.spatial import cKDTree
+
+    Ad = resample(A, 20 * n)
+    tree = cKDTree(T.apply(Ad))
+    for _ in range(30):
+        _, j = tree.query(E)
+        T_new = umeyama(Ad[j], E, scale=scale)
+        Yd = T_new.apply(Ad)
+        moved = float(np.abs(Yd - T.apply(Ad)).max())
+        T = T_new
+        tree = cKDTree(Yd)
+        if moved < 1e-9 * (1 + float(np.abs(E).max())):
+            break
+    _, j = tree.query(E)
+    Yd = T.apply(Ad)
+    Y = Yd[j]
+    tang = np.gradient(Yd, axis=0)[j]
     tang /= np.maximum(np.linalg.norm(tang, axis=1, keepdims=True), 1e-12)
     nrm = np.column_stack([-tang[:, 1], tang[:, 0]])
     res = np.einsum("ij,ij->i", E - Y, nrm)
+    r = float(np.sqrt(np.mean(res**2)))
     if mirror:
         # Express the mirror as part of the transform: x -> s R (M x) + t, M = diag(1, -1).
         T = Similarity(T.R @ np.diag([1.0, -1.0]), T.s, T.t)

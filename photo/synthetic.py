@@ -448,3 +448,35 @@ def render_checkerboard_view(
         img = _distort(img, camera.k1)
     img = img + noise * rng.standard_normal(img.shape).astype(np.float32)
     return np.clip(np.round(img), 0, 255).astype(np.uint8)
+
+
+def side_pose(vertices: np.ndarray, crease_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rigid motion putting a folded sheet in front of :class:`SideCamera`.
+
+    The crease's SVD plane becomes Z = 0 (the focal plane) and the in-plane direction
+    from the free edges to the crease becomes +Y (up), as when the sheet lies on its
+    free edges and is photographed from the side.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float ndarray, mm
+    crease_points : (k, 3) float ndarray, mm
+
+    Returns
+    -------
+    Rm : (3, 3) float ndarray
+    t : (3,) float ndarray
+        New coordinates are ``X @ Rm.T + t``.
+    """
+    from accordion.plane import fit_plane
+
+    pl = fit_plane(crease_points)
+    z = pl.normal
+    down = np.asarray(vertices, float).mean(axis=0) - pl.centroid
+    down -= (down @ z) * z
+    if np.linalg.norm(down) < 1e-12:
+        down = -pl.basis[1]
+    y = -down / np.linalg.norm(down)
+    x = np.cross(y, z)
+    Rm = np.vstack([x, y, z])
+    return Rm, -Rm @ pl.centroid

@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from accordion.measure import measure_crease
+from accordion.polyline import densify
 
 from .assembly import hinge_angles
 from .bending import cotan_laplacian
@@ -76,7 +77,10 @@ def measure_R(result):
     l = result.pattern.l
     edges = (np.abs(np.abs(X[:, 0]) - l) < 1e-9)
     towards = x[edges].mean(axis=0) - pts.mean(axis=0)
-    m = measure_crease(pts, N=result.pattern.N, w=result.pattern.w, towards=towards)
+    # The crease is straight between mesh nodes: measure it densely sampled (the paper's
+    # R), not on the nodes alone (on a coarse mesh those are the vertices: R_vertex).
+    per = max(1, int(np.ceil(20 * (result.pattern.N + 1) / max(len(pts) - 1, 1))))  # ~20 per face width
+    m = measure_crease(densify(pts, per), N=result.pattern.N, w=result.pattern.w, towards=towards)
     return m, pts
 
 

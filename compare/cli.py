@@ -1,0 +1,187 @@
+"""``compare-accordion EXPERIMENT``: experiment against simulation, side by side.
+
+EXPERIMENT is a side photo (PNG/JPEG/TIFF) or the JSON of analyze-photo (scans:
+the JSON of analyze-scan).  The pattern comes from --N --l-mm --w-mm [--t-mm], or a
+metadata file beside the experiment (``<name>.pattern.json`` or ``pattern.json``
+with keys N, l_mm, w_mm, t_mm).  The simulation is ``--sim result.json`` (from
+simulate-accordion) or is run here at ``--resolution`` (coarse by default).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+from pathlib import Path
+
+from accordion.cli import AnalysisError, InputError, add_pattern_args, make_parser, positive_float, run
+from accordion.pattern import Pattern
+
+__all__ = ["main", "load_pattern_metadata"]
+
+log = logging.getLogger("creaselab.compare")
+IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp"}
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = make_parser("compare-accordion", "Experiment (photo or scan) against simulation: R, regime, "
+                    "alignment and the effective rest angle.")
+    p.add_argument("experiment", type=Path, help="photo, or the JSON of analyze-photo / analyze-scan")
+    add_pattern_args(p)
+    p.add_argument("--psi0-deg", type=positive_float, default=90.0, help="rest angle of the simulation (90)")
+    p.add_argument("--sim", type=Path, help="a simulate-accordion result.json to compare with")
+    p.add_argument("--resolution", choices=["coarse", "medium", "fine"], default="coarse",
+                   help="mesh of the simulations run here (coarse)")
+    p.add_argument("--fit-psi0", action="store_true",
+                   help="find the rest angle whose simulated R equals the measured one")
+    p.add_argument("--psi0-range", default="60,175", metavar="LO,HI", help="search range, deg (60,175)")
+    p.add_argument("--similarity", action="store_true",
+                   help="align with a similarity (free scale) instead of a rigid motion")
+    p.add_argument("--px-per-mm", type=positive_float, help="scale of a photo given as an image")
+    p.add_argument("--checkerboard", metavar="COLSxROWS:SQUARE_MM", help="board in a photo given as an image")
+    return p
+
+
+def load_pattern_metadata(exp_path: Path) -> dict | None:
+    """Pattern keys from ``<name>.pattern.json`` or ``pattern.json`` beside the experiment.
+
+    Only numbers are read; no path in the file is followed.
+    """
+    for cand in (exp_path.with_suffix(".pattern.json"), exp_path.parent / "pattern.json"):
+        if cand.is_file():
+            try:
+                d = json.loads(cand.read_text())
+            except (OSError, ValueError) as exc:
+                raise InputError(f"{cand}: not valid JSON ({exc})") from None
+            if not isinstance(d, dict):
+                raise InputError(f"{cand}: expected an object with N, l_mm, w_mm")
+            return {k: d[k] for k in ("N", "l_mm", "w_mm", "t_mm") if k in d}
+    return None
+
+
+def _pattern(args) -> Pattern:
+    meta = {}
+    if args.N is None or args.l_mm is None or args.w_mm is None:
+        meta = load_pattern_metadata(args.experiment) or {}
+    N = args.N if args.N is not None else meta.get("N")
+    l_mm = args.l_mm if args.l_mm is not None else meta.get("l_mm")
+    w_mm = args.w_mm if args.w_mm is not None else meta.get("w_mm")
+    t_mm = meta.get("t_mm", args.t_mm) if args.N is None else args.t_mm
+    if None in (N, l_mm, w_mm):
+        raise InputError("the pattern is needed: give --N --l-mm --w-mm, or a <name>.pattern.json beside "
+                         "the experiment")
+    try:
+        return Pattern.from_mm_deg(N, l_mm, w_mm, t_mm, psi0_deg=args.psi0_deg)
+    except (ValueError, TypeError) as exc:
+        raise InputError(f"pattern: {exc}") from None
+
+
+def _experiment(args, pattern: Pattern) -> tuple[str, dict, object]:
+    """(kind, JSON result, analysis object or None)."""
+    path = args.experiment
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    if path.suffix.lower() == ".json":
+        try:
+            d = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{path}: not valid JSON ({exc})") from None
+        if not isinstance(d, dict) or "error" in d:
+            raise InputError(f"{path}: not a successful analyze-photo / analyze-scan result")
+        if "crease_px" in d:
+            return "photo", d, None
+        if "crease_points" in d and "n_vertices" in d:
+            return "scan", d, None
+        raise InputError(f"{path}: neither an analyze-photo nor an analyze-scan result")
+    if path.suffix.lower() in IMAGE_SUFFIXES:
+        from photo.analyze import PhotoOptions, analyze_photo
+        from photo.io import load_image
+        from photo.scale import parse_checkerboard
+
+        try:
+            grey = load_image(path).grey
+            board = parse_checkerboard(args.checkerboard) if args.checkerboard else None
+        except (FileNotFoundError, ValueError) as exc:
+            raise InputError(str(exc)) from None
+        res = analyze_photo(grey, PhotoOptions(N=pattern.N, w_mm=pattern.w, l_mm=pattern.l,
+                                               px_per_mm=args.px_per_mm, checkerboard=board))
+        if not res:
+            raise AnalysisError(f"{path.name}: {res.message}")
+        return "photo", res.to_dict(), (res, grey)
+    raise InputError(f"{path}: unsupported experiment (a photo, or an analyze-* JSON)")
+
+
+def _load_sim(path: Path) -> dict:
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--sim {path}: not valid JSON ({exc})") from None
+    if not isinstance(d, dict) or "crease_points" not in d or "R_mm" not in d:
+        raise InputError(f"--sim {path}: not a simulate-accordion result")
+    return d
+
+
+def _handler(args, out) -> dict:
+    from .compare import align_photo, compare_numbers
+    from .simulation import curvature_of, load_simulation, run_simulation
+
+    pattern = _pattern(args)
+    kind, exp, analysis = _experiment(args, pattern)
+    if exp.get("R_mm") is None:
+        raise AnalysisError("the experiment has no R in mm (no scale): give --px-per-mm, --checkerboard or the "
+                            "pattern")
+    if args.sim is not None:
+        sim = load_simulation(args.sim, _load_sim(args.sim))
+    else:
+        log.info("simulating N=%d l=%g w=%g psi0=%g (%s)", pattern.N, pattern.l, pattern.w, pattern.psi0_deg,
+                 args.resolution)
+        sim = run_simulation(pattern, args.resolution)
+        if sim is None:
+            raise AnalysisError("the simulation of the pattern did not converge; try --resolution or --sim")
+    result = {"experiment": str(args.experiment), "experiment_kind": kind, "pattern": pattern.to_dict(),
+              "simulation_resolution": sim.summary.get("resolution")}
+    result.update(compare_numbers(exp, sim.summary))
+    result["alignment_rms_mm"] = None
+    result["crease_alignment"] = align_photo(exp, sim.crease, args.similarity) if kind == "photo" else None
+    result["psi0_eff_deg"] = None
+    result["psi0_eff_ci95_deg"] = None
+    result["psi0_fit"] = None
+    if args.fit_psi0:
+        from .psi0 import fit_psi0
+
+        try:
+            lo, hi = (float(v) for v in args.psi0_range.split(","))
+        except ValueError:
+            raise InputError(f"--psi0-range must be LO,HI in degrees, got {args.psi0_range!r}") from None
+        if not (0 < lo < hi <= 180):
+            raise InputError("--psi0-range must satisfy 0 < LO < HI <= 180")
+        k_exp = exp.get("curvature_per_mm")
+        k_ci = exp.get("curvature_per_mm_ci95")
+
+        def k_sim(psi):
+            log.info("  psi0 = %.3f deg", psi)
+            s = run_simulation(pattern.replace(psi0=math.radians(psi)), args.resolution)
+            return math.nan if s is None else curvature_of(s.summary)
+
+        fit = fit_psi0(k_sim, k_exp, tuple(k_ci) if k_ci and None not in k_ci else None, lo_deg=lo, hi_deg=hi)
+        result["psi0_fit"] = {"success": fit.success, "message": fit.message,
+                              "evaluations": [list(e) for e in fit.evaluations],
+                              "resolution": args.resolution}
+        if not fit:
+            raise AnalysisError(fit.message, result=result)
+        result["psi0_eff_deg"] = fit.psi0_deg
+        result["psi0_eff_ci95_deg"] = list(fit.psi0_ci95_deg)
+    if out.root is not None:
+        from .figures import write_report
+
+        write_report(out, result, exp, sim, analysis)
+    return result
+
+
+def main(argv=None) -> int:
+    """Entry point of ``compare-accordion``."""
+    return run(_parser(), _handler, argv,
+               inputs=lambda a: [a.experiment, *([a.sim] if a.sim else [])])
+
+

@@ -1,0 +1,78 @@
+"""compare-accordion end to end on a photo rendered from a real (coarse) simulation."""
+
+import json
+import math
+import re
+
+import cv2
+import pytest
+
+from accordion.pattern import Pattern
+from compare.cli import main
+from compare.simulation import run_simulation
+from photo.synthetic import Scene, SideCamera, render_side_photo, side_pose
+
+
+@pytest.fixture(scope="module")
+def sim_and_photo(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cmp")
+    pat = Pattern.from_mm_deg(7, 80.0, 14.3)
+    sim = run_simulation(pat, "coarse")
+    assert sim is not None
+    Rm, t = side_pose(sim.vertices, sim.crease)
+    V = sim.vertices @ Rm.T + t
+    C = sim.crease @ Rm.T + t
+    lo, hi = V[:, :2].min(axis=0), V[:, :2].max(axis=0)
+    ppm = 0.6 * 1200 / (hi - lo).max()
+    cam = SideCamera(width=1200, height=900, px_per_mm=ppm, distance_mm=1e5,
+                     center_mm=tuple((lo + hi) / 2))
+    from accordion.measure import measure_crease
+
+    m = measure_crease(C, N=7, w=14.3)
+    img, truth = render_side_photo(V, sim.faces, C, m.to_input_frame(m.vertices_2d), cam, Scene(seed=1))
+    p = d / "sim_photo.png"
+    cv2.imwrite(str(p), img)
+    from sim.export import ply_bytes
+
+    simjson = d / "result.json"
+    simjson.write_text(json.dumps(sim.summary, default=float))
+    (d / "state.ply").write_bytes(ply_bytes(sim.vertices, sim.faces, sim.mean_curvature))
+    return d, p, simjson, sim, truth, ppm
+
+
+def test_photo_vs_its_own_simulation(sim_and_photo, capsys):
+    d, p, simjson, sim, truth, ppm = sim_and_photo
+    out = d / "report"
+    code = main([str(p), "--N", "7", "--l-mm", "80", "--w-mm", "14.3", "--px-per-mm", str(ppm),
+                 "--sim", str(simjson), "--out", str(out), "--json"])
+    o, e = capsys.readouterr()
+    assert code == 0, e
+    r = json.loads(o)
+    for k in ("R_exp_mm", "R_sim_mm", "R_ratio", "regime_exp", "regime_sim", "psi0_eff_deg", "alignment_rms_mm"):
+        assert k in r
+    # the photo is of the simulated state itself: same R, the crease aligns to a fraction of a mm
+    assert r["R_ratio"] == pytest.approx(1.0, abs=0.01)
+    assert r["crease_alignment"]["rms_mm"] < 0.1
+    html = (out / "report.html").read_text()
+    imgs = re.findall(r'<img alt="[^"]*" src="data:image/png;base64,([A-Za-z0-9+/=]+)"', html)
+    assert len(imgs) >= 3 and all(len(b) > 1000 for b in imgs)
+    # every number in the report's table is the JSON's
+    for key, val in re.findall(r"<td><code>([a-zA-Z0-9_]+)</code></td><td>([^<]*)</td>", html):
+        v = r[key] if key in r else r["pattern"][key]
+        if isinstance(v, float) and math.isfinite(v):
+            assert float(val) == pytest.approx(v, rel=1e-5)
+
+
+def test_pattern_from_metadata_file_and_errors(sim_and_photo, capsys, tmp_path):
+    d, p, simjson, sim, truth, ppm = sim_and_photo
+    (d / "sim_photo.pattern.json").write_text(json.dumps({"N": 7, "l_mm": 80, "w_mm": 14.3, "image": "../../etc"}))
+    code = main([str(p), "--px-per-mm", str(ppm), "--sim", str(simjson), "--json"])
+    o, e = capsys.readouterr()
+    assert code == 0, e
+    (d / "sim_photo.pattern.json").unlink()
+    assert main([str(p), "--sim", str(simjson)]) == 2  # no pattern
+    assert main([str(tmp_path / "missing.png"), "--N", "5", "--l-mm", "20", "--w-mm", "14"]) == 2
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    assert main([str(bad), "--N", "5", "--l-mm", "20", "--w-mm", "14"]) == 2
+    capsys.readouterr()
