@@ -77,6 +77,45 @@ def photos() -> None:
         (HERE / f"{path.stem}.truth.json").write_text(json.dumps(to_jsonable(keep), indent=2) + "\n")
 
 
+def simulated_photo() -> None:
+    """A side photo of a *simulated* state (N = 7, l = 80, w = 14.3 mm, Psi0 = 90 deg,
+    coarse mesh) with mild barrel distortion (k1 = -0.02 of the longer side), plus the
+    simulation's result.json and state.ply for compare-accordion."""
+    import cv2
+
+    from accordion.measure import measure_crease
+    from accordion.pattern import Pattern
+    from accordion.polyline import densify
+    from compare.simulation import run_simulation
+    from photo.synthetic import Scene, SideCamera, render_side_photo, side_pose
+    from sim.export import ply_bytes
+
+    pat = Pattern.from_mm_deg(7, 80.0, 14.3)
+    sim = run_simulation(pat, "coarse")
+    Rm, t = side_pose(sim.vertices, sim.crease)
+    V, C = sim.vertices @ Rm.T + t, sim.crease @ Rm.T + t
+    lo, hi = V[:, :2].min(axis=0), V[:, :2].max(axis=0)
+    ppm = 0.6 * 1600 / (hi - lo).max()
+    cam = SideCamera(width=1600, height=1200, px_per_mm=ppm, distance_mm=3000.0, center_mm=tuple((lo + hi) / 2),
+                     k1=-0.02)
+    m = measure_crease(C, N=7, w=14.3)
+    img, truth = render_side_photo(V, sim.faces, densify(C, 20), m.to_input_frame(m.vertices_2d), cam,
+                                   Scene(noise=2.5, blur_px=1.2, seed=21))
+    cv2.imwrite(str(HERE / "photo_sim_N7_l80.png"), img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+    keep = {k: truth[k] for k in ("R_px", "R_mm", "px_per_mm", "turning_angles_deg", "crease_length_px")}
+    keep.update({"synthetic": True, "generator": "sample_data/generate.py:simulated_photo", "N": 7, "l_mm": 80.0,
+                 "w_mm": 14.3, "psi0_deg": 90.0, "k1": -0.02, "simulated_R_mm": sim.summary["R_mm"],
+                 "note": "R_px/R_mm: undistorted truth; the image carries barrel distortion k1 = -0.02"})
+    (HERE / "photo_sim_N7_l80.truth.json").write_text(json.dumps(to_jsonable(keep), indent=2) + "\n")
+    (HERE / "photo_sim_N7_l80.pattern.json").write_text(json.dumps({"N": 7, "l_mm": 80.0, "w_mm": 14.3,
+                                                                      "t_mm": 0.1}, indent=2) + "\n")
+    simdir = HERE / "sim_N7_l80"
+    simdir.mkdir(exist_ok=True)
+    (simdir / "result.json").write_text(json.dumps(to_jsonable(sim.summary), indent=1) + "\n")
+    (simdir / "state.ply").write_bytes(ply_bytes(sim.vertices, sim.faces, sim.mean_curvature))
+
+
 if __name__ == "__main__":
     crease_points()
     photos()
+    simulated_photo()

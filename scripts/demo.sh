@@ -17,5 +17,11 @@ $BIN/analyze-photo sample_data/photo_bowl_N9_rolled.jpg --N 9 --w-mm 20 --out "$
   > "$OUTDIR/photo_bowl.json"
 $BIN/analyze-photo sample_data/photo_noisy_N19.png --N 19 --w-mm 10 --out "$OUTDIR/photo_noisy" --json \
   > "$OUTDIR/photo_noisy.json"
+$BIN/analyze-photo sample_data/photo_sim_N7_l80.png --N 7 --w-mm 14.3 --out "$OUTDIR/photo_sim" --json \
+  > "$OUTDIR/photo_sim.json"
+echo "== compare-accordion: the photo of a simulated state against that simulation" >&2
+$BIN/compare-accordion sample_data/photo_sim_N7_l80.png \
+  --sim sample_data/sim_N7_l80/result.json --out "$OUTDIR/compare" --json > "$OUTDIR/compare.json"
+cp "$OUTDIR/compare/report.html" "$OUTDIR/report.html"
 $BIN/python scripts/demo_report.py "$OUTDIR"
-echo "demo report: $OUTDIR/report.md" >&2
+echo "demo reports: $OUTDIR/report.html (comparison), $OUTDIR/report.md (accuracy on the samples)" >&2

@@ -24,11 +24,15 @@ lines += ["", f"R 95% interval: {res['R_mm_ci95']} mm; arc {res['arc_angle_deg']
 lines += ["## analyze-photo", "", "| photo | R measured (mm) | R truth (mm) | rel. error | scale source | "
           "R 95% interval (mm) |", "|---|---|---|---|---|---|"]
 for name, img in (("photo_arch", "photo_arch_N13_checkerboard"), ("photo_bowl", "photo_bowl_N9_rolled"),
-                  ("photo_noisy", "photo_noisy_N19")):
+                  ("photo_noisy", "photo_noisy_N19"), ("photo_sim", "photo_sim_N7_l80")):
     r = json.loads((out / f"{name}.json").read_text())
     t = json.loads(Path(f"sample_data/{img}.truth.json").read_text())
     ci = r.get("R_mm_ci95") or [float("nan")] * 2
     lines.append(f"| {img} | {r['R_mm']:.2f} | {t['R_mm']:.2f} | {abs(r['R_mm'] / t['R_mm'] - 1):.2%} | "
                  f"{r['scale_source']} | [{ci[0]:.2f}, {ci[1]:.2f}] |")
+c = json.loads((out / "compare.json").read_text())
+lines += ["", "## compare-accordion (photo of a simulated state vs that simulation)", "",
+          f"R_exp = {c['R_exp_mm']:.2f} mm, R_sim = {c['R_sim_mm']:.2f} mm, R_ratio = {c['R_ratio']:.4f}; "
+          f"crease alignment rms {c['crease_alignment']['rms_mm']:.3f} mm. Full report: report.html."]
 lines += ["", "![overlay](photo_arch/overlay.png)", "", "![profile](photo_arch/profile.png)", ""]
 (out / "report.md").write_text("\n".join(lines))

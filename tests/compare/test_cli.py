@@ -27,9 +27,10 @@ def sim_and_photo(tmp_path_factory):
     cam = SideCamera(width=1200, height=900, px_per_mm=ppm, distance_mm=1e5,
                      center_mm=tuple((lo + hi) / 2))
     from accordion.measure import measure_crease
+    from accordion.polyline import densify
 
     m = measure_crease(C, N=7, w=14.3)
-    img, truth = render_side_photo(V, sim.faces, C, m.to_input_frame(m.vertices_2d), cam, Scene(seed=1))
+    img, truth = render_side_photo(V, sim.faces, densify(C, 20), m.to_input_frame(m.vertices_2d), cam, Scene(seed=1))
     p = d / "sim_photo.png"
     cv2.imwrite(str(p), img)
     from sim.export import ply_bytes
