@@ -18,7 +18,10 @@ from .circle import CircleFit, fit_circle
 from .plane import Plane, fit_plane
 from .polyline import Segmentation, detect_vertices, kappa_discrete
 
-__all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile"]
+__all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile", "STRAIGHT_ARC_DEG"]
+
+#: Below this subtended angle a crease is straight (rounding-level curvature).
+STRAIGHT_ARC_DEG = 1e-6
 
 
 @dataclass(frozen=True)
@@ -79,6 +82,15 @@ class CreaseMeasurement:
         return bool(self.success)
 
     @property
+    def straight(self) -> bool:
+        """True when a straight crease is not excluded: the 95% curvature interval
+        contains 0, or the arc subtends less than 1e-6 deg (a flat sheet)."""
+        if not self.success:
+            return False
+        lo, hi = self.curvature_ci95
+        return bool((lo <= 0 <= hi) or self.fit.arc_angle_deg < STRAIGHT_ARC_DEG)
+
+    @property
     def R_vertex(self) -> float | None:
         """Radius of the circle through the vertices, or None."""
         return None if self.vertex_fit is None or not self.vertex_fit else self.vertex_fit.radius
@@ -105,7 +117,9 @@ class CreaseMeasurement:
         cci = self.curvature_ci95
         rv = self.R_vertex
         d = {
-            f"R_{unit}": self.R * scale if self.success else None,
+            # A crease straight within its uncertainty has no finite R to quote: null, never
+            # a wild number (its curvature and interval are the answer).
+            f"R_{unit}": self.R * scale if self.success and not self.straight else None,
             f"R_{unit}_ci95": [ci[0] * scale, ci[1] * scale] if self.success else None,
             f"curvature_per_{unit}": self.curvature / scale if self.success else None,
             f"curvature_per_{unit}_ci95": [cci[0] / scale, cci[1] / scale] if self.success else None,
@@ -228,6 +242,10 @@ def measure_crease(
             theta_std = seg.turning_angle_std
             if len(seg.vertices) >= 3:
                 vfit = fit_circle(seg.vertices)
+    lo_c, hi_c = curv_ci
+    if lo_c <= 0 <= hi_c or fit.arc_angle_deg < STRAIGHT_ARC_DEG:
+        warnings.append("the crease is straight within its uncertainty: R is unbounded (reported as null); "
+                        "quote the curvature and its interval")
     kappa = None
     if N is not None and w is not None and seg is not None and len(theta) == N:
         kappa = kappa_discrete(theta, N, w)

@@ -63,3 +63,13 @@ def test_failure_is_falsy():
     assert not m and "too few" in m.message
     with pytest.raises(ValueError):
         measure_crease(np.zeros((5, 4)))
+
+
+def test_straight_crease_reports_null_R():
+    c = kinked_crease(9, 20.0, 0.0)  # exactly straight
+    m = measure_crease(c.points, N=9, w=20.0, towards=[0, -1])
+    assert m.straight
+    d = m.to_dict("mm")
+    assert d["R_mm"] is None and abs(d["curvature_per_mm"]) < 1e-12
+    curved = measure_crease(kinked_crease(9, 20.0, 0.1).points, N=9, w=20.0)
+    assert not curved.straight and curved.to_dict("mm")["R_mm"] > 0
