@@ -126,6 +126,12 @@ def _handler(args, out) -> dict:
     from .compare import align_photo, compare_numbers
     from .simulation import curvature_of, load_simulation, run_simulation
 
+    try:
+        psi_lo, psi_hi = (float(v) for v in args.psi0_range.split(","))
+    except ValueError:
+        raise InputError(f"--psi0-range must be LO,HI in degrees, got {args.psi0_range!r}") from None
+    if not (0 < psi_lo < psi_hi <= 180):
+        raise InputError("--psi0-range must satisfy 0 < LO < HI <= 180")
     pattern = _pattern(args)
     kind, exp, analysis = _experiment(args, pattern)
     if exp.get("R_mm") is None:
@@ -150,12 +156,7 @@ def _handler(args, out) -> dict:
     if args.fit_psi0:
         from .psi0 import fit_psi0
 
-        try:
-            lo, hi = (float(v) for v in args.psi0_range.split(","))
-        except ValueError:
-            raise InputError(f"--psi0-range must be LO,HI in degrees, got {args.psi0_range!r}") from None
-        if not (0 < lo < hi <= 180):
-            raise InputError("--psi0-range must satisfy 0 < LO < HI <= 180")
+        lo, hi = psi_lo, psi_hi
         k_exp = exp.get("curvature_per_mm")
         k_ci = exp.get("curvature_per_mm_ci95")
 
