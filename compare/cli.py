@@ -10,6 +10,8 @@ simulate-accordion) or is run here at ``--resolution`` (coarse by default).
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import logging
 import math
@@ -27,7 +29,10 @@ IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp"}
 def _parser() -> argparse.ArgumentParser:
     p = make_parser("compare-accordion", "Experiment (photo or scan) against simulation: R, regime, "
                     "alignment and the effective rest angle.")
-    p.add_argument("experiment", type=Path, help="photo, or the JSON of analyze-photo / analyze-scan")
+    p.add_argument("experiment", type=Path,
+                   help="photo, the JSON of analyze-photo / analyze-scan, or with --batch a CSV of experiments")
+    p.add_argument("--batch", action="store_true",
+                   help="EXPERIMENT is a CSV with columns file, N, l_mm, w_mm[, t_mm]: one table and Fig. 2")
     add_pattern_args(p)
     p.add_argument("--psi0-deg", type=positive_float, default=90.0, help="rest angle of the simulation (90)")
     p.add_argument("--sim", type=Path, help="a simulate-accordion result.json to compare with")
@@ -122,7 +127,73 @@ def _load_sim(path: Path) -> dict:
     return d
 
 
+def _batch(args, out) -> dict:
+    import copy
+
+    from .batch import BATCH_KEYS, fig2_png, phase_png, read_batch
+    from .figures import NUMBER_ROWS  # noqa: F401  (same report style)
+    from .report import embed_png, render_report
+
+    try:
+        items = read_batch(args.experiment)
+    except (OSError, ValueError) as exc:
+        raise InputError(str(exc)) from None
+    rows, worst = [], 0
+    for i, it in enumerate(items, 1):
+        log.info("[%d/%d] %s", i, len(items), it["name"])
+        a = copy.copy(args)
+        a.experiment, a.batch, a.N, a.l_mm, a.w_mm, a.t_mm = it["file"], False, it["N"], it["l_mm"], it["w_mm"], \
+            it["t_mm"]
+        row = {"file": it["name"], "N": it["N"], "l_mm": it["l_mm"], "w_mm": it["w_mm"], "t_mm": it["t_mm"],
+               "l_over_w": it["l_mm"] / it["w_mm"]}
+        try:
+            r = _single(a, _NoOut())
+            row.update({k: r.get(k) for k in ("R_exp_mm", "R_sim_mm", "R_ratio", "regime_exp", "regime_sim")})
+            ci = r.get("R_exp_mm_ci95") or [None, None]
+            row.update({"status": "ok", "R_exp_lo_mm": ci[0], "R_exp_hi_mm": ci[1], "error": None})
+        except (InputError, AnalysisError) as exc:
+            row.update({"status": "failed", "error": str(exc)})
+            worst = max(worst, exc.exit_code)
+        for src, dst in (("R_exp_mm", "R_exp_over_l"), ("R_sim_mm", "R_sim_over_l")):
+            v = row.get(src)
+            row[dst] = None if v is None else v / it["l_mm"]
+        rows.append(row)
+    buf = io.StringIO()
+    wr = csv.DictWriter(buf, fieldnames=BATCH_KEYS, extrasaction="ignore")
+    wr.writeheader()
+    for r in rows:
+        wr.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in BATCH_KEYS})
+    summary = {"n_experiments": len(rows), "n_failed": sum(r["status"] != "ok" for r in rows), "rows": rows}
+    if out.root is not None:
+        out.write_text("batch.csv", buf.getvalue())
+        f2, ph = fig2_png(rows), phase_png(rows)
+        out.write_bytes("fig2.png", f2)
+        out.write_bytes("phase_diagram.png", ph)
+        head = "".join(f"<th>{k}</th>" for k in BATCH_KEYS)
+        body = "".join("<tr>" + "".join(f"<td>{'' if r.get(k) is None else r.get(k)}</td>" for k in BATCH_KEYS)
+                       + "</tr>" for r in rows)
+        html = render_report(f"creaselab batch comparison: {args.experiment.name}",
+                             [("Experiments (all also in batch.json)", f"<table><tr>{head}</tr>{body}</table>")],
+                             [("R/l against l/w", embed_png(f2)), ("phase diagram", embed_png(ph))])
+        out.write_text("report.html", html)
+        out.write_json("batch.json", summary)
+    if worst:
+        raise (InputError if worst == 2 else AnalysisError)(
+            f"{summary['n_failed']} of {len(rows)} experiments failed; see batch.csv", result=summary)
+    return summary
+
+
+class _NoOut:
+    root = None
+
+
 def _handler(args, out) -> dict:
+    if args.batch:
+        return _batch(args, out)
+    return _single(args, out)
+
+
+def _single(args, out) -> dict:
     from .compare import align_photo, compare_numbers
     from .simulation import curvature_of, load_simulation, run_simulation
 

@@ -77,3 +77,28 @@ def test_pattern_from_metadata_file_and_errors(sim_and_photo, capsys, tmp_path):
     bad.write_text("{}")
     assert main([str(bad), "--N", "5", "--l-mm", "20", "--w-mm", "14"]) == 2
     capsys.readouterr()
+
+
+def test_batch_table_fig2_and_path_escape(sim_and_photo, capsys, tmp_path):
+    import csv
+    import shutil
+
+    d, p, simjson, sim, truth, ppm = sim_and_photo
+    shutil.copy(p, tmp_path / "a.png")
+    (tmp_path / "exps.csv").write_text("file,N,l_mm,w_mm,t_mm\na.png,7,80,14.3,0.1\n")
+    out = tmp_path / "out"
+    code = main([str(tmp_path / "exps.csv"), "--batch", "--out", str(out), "--json"])
+    o, e = capsys.readouterr()
+    assert code == 0, e
+    with open(out / "batch.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows[0]["status"] == "ok"
+    # the photo (scale from the pattern length) of the simulated state: same R within 1%
+    assert float(rows[0]["R_ratio"]) == pytest.approx(1.0, abs=0.01)
+    assert (out / "fig2.png").stat().st_size > 5000 and (out / "phase_diagram.png").is_file()
+    assert "data:image/png;base64," in (out / "report.html").read_text()
+    (tmp_path / "bad.csv").write_text("file,N,l_mm,w_mm\n../a.png,7,80,14.3\n")
+    assert main([str(tmp_path / "bad.csv"), "--batch"]) == 2
+    (tmp_path / "bad2.csv").write_text("file,N,l_mm,w_mm\n/etc/passwd,7,80,14.3\n")
+    assert main([str(tmp_path / "bad2.csv"), "--batch"]) == 2
+    capsys.readouterr()
