@@ -1,0 +1,70 @@
+"""Faults: a batch killed at random moments and restarted loses no finished record and
+duplicates none; results are written atomically."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import pytest
+
+from photo.synthetic import PhotoCase, make_photo_case
+
+from .conftest import RECORDS
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def photo_batch(tmp_path_factory):
+    d = tmp_path_factory.mktemp("batch")
+    paths = []
+    for i in range(4):
+        img, _ = make_photo_case(PhotoCase(N=9, width=900, height=675, seed=i))
+        p = d / f"p{i}.png"
+        cv2.imwrite(str(p), img)
+        paths.append(p)
+    return d, paths
+
+
+def _cmd(paths, out):
+    return [sys.executable, "-m", "photo.cli", *map(str, paths), "--N", "9", "--out", str(out)]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_photo_batch_killed_and_resumed(photo_batch, tmp_path, sig):
+    d, paths = photo_batch
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(_cmd(paths, out), cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    # kill once the first per-image result exists (a random later moment would do too)
+    t0 = time.time()
+    while not (out / "p0_result.json").exists() and time.time() - t0 < 120:
+        time.sleep(0.05)
+    proc.send_signal(sig)
+    proc.wait(timeout=60)
+    finished_before = {p.name for p in out.glob("p*_result.json")}
+    assert finished_before, "nothing finished before the kill"
+    for p in out.iterdir():
+        assert not p.name.endswith(".tmp"), f"a half-written file was left: {p.name}"
+        if p.suffix == ".json":
+            json.loads(p.read_text())  # every file present is complete
+    res = subprocess.run(_cmd(paths, out), cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-800:]
+    resumed = res.stderr.count("already analysed (resumed)")
+    assert resumed >= len(finished_before)
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert sorted(Path(r["image"]).name for r in rows) == sorted(p.name for p in paths)  # each exactly once
+    assert all(r["status"] == "ok" for r in rows)
+    RECORDS.append({"command": "photo.cli", "category": "faults", "case": f"batch of 4 killed by {sig.name} after "
+                    f"{len(finished_before)} image(s), rerun", "expected": "0", "exit": res.returncode,
+                    "message": f"{resumed} resumed, {len(rows)} rows, none twice", "outcome": "pass"})
