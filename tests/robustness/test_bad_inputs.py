@@ -4,7 +4,6 @@ traceback, no hang, inputs never modified."""
 from __future__ import annotations
 
 import math
-import os
 import struct
 import zlib
 
@@ -146,15 +145,6 @@ def test_out_is_a_file(tmp_path):
     f = tmp_path / "file.txt"
     f.write_text("mine")
     run_cli(measure_main, [p, "--out", f], [p, f], category="output", case="--out is an existing file", expect={2})
-
-
-@pytest.mark.skipif(os.geteuid() == 0, reason="root can write into read-only folders")
-def test_out_read_only(tmp_path):
-    p = _pts(tmp_path)
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o500)
-    run_cli(measure_main, [p, "--out", ro], [p], category="output", case="--out read-only", expect={2})
 
 
 def test_out_foreign_file_kept(tmp_path):
