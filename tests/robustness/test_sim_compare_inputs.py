@@ -9,6 +9,8 @@ import pytest
 
 from compare.cli import main as compare_main
 from sim.cli import main as sim_main
+from sim.design_cli import main as design_main
+from sim.sweep_cli import main as sweep_main
 
 from .conftest import ROOT, run_cli
 
@@ -79,3 +81,42 @@ def test_compare_bad_sim_and_pattern(tmp_path):
             case="compare-accordion: metadata naming a path outside (not followed)", expect={0})
     run_cli(compare_main, [exp, "--N", "5", "--l-mm", "20", "--w-mm", "14", "--fit-psi0", "--psi0-range", "9,x"],
             [exp], category="invalid values", case="compare-accordion: malformed --psi0-range", expect={2})
+
+
+@pytest.mark.parametrize("grid,case", [
+    ("N=3;l_mm=20", "grid without w_mm"), ("N=3;l_mm=20;w_mm=10;colour=red", "unknown parameter"),
+    ("N=three;l_mm=20;w_mm=10", "non-numeric N"), ("N=3;l_mm=;w_mm=10", "empty axis"), ("garbage", "no '='"),
+])
+def test_sweep_bad_grid(tmp_path, grid, case):
+    run_cli(sweep_main, ["--grid", grid, "--db", tmp_path / "s.sqlite"], [], category="invalid values",
+            case=f"sweep-accordion: {case}", expect={2})
+
+
+def test_sweep_bad_db_and_list(tmp_path):
+    notdb = tmp_path / "x.sqlite"
+    notdb.write_bytes(b"this is not a database" * 100)
+    run_cli(sweep_main, ["--grid", "N=3;l_mm=20;w_mm=14.3", "--db", notdb], [notdb], category="bad input",
+            case="sweep-accordion: --db is not SQLite", expect={2})
+    lst = tmp_path / "runs.csv"
+    lst.write_text("N,l_mm\n3,20\n")
+    run_cli(sweep_main, ["--list", lst, "--db", tmp_path / "s.sqlite"], [lst], category="bad input",
+            case="sweep-accordion: --list missing w_mm", expect={2})
+    run_cli(sweep_main, ["--list", tmp_path / "missing.csv", "--db", tmp_path / "s.sqlite"], [],
+            category="bad input", case="sweep-accordion: --list missing file", expect={2})
+
+
+def test_sweep_invalid_pattern_is_recorded_not_crashed(tmp_path):
+    code, o, _ = run_cli(sweep_main, ["--grid", "N=3;l_mm=0.5;w_mm=14.3", "--db", tmp_path / "s.sqlite"], [],
+                         category="invalid values", case="sweep-accordion: a run with an invalid pattern "
+                         "(l < 2 S0) is recorded as invalid", expect={0})
+    assert json.loads(o)["failed"] == 1
+
+
+@pytest.mark.parametrize("flags,case", [
+    (["--target-R-mm", "-5", "--N", "3", "--w-mm", "10"], "negative target"),
+    (["--target-R-mm", "50", "--N", "3", "--w-mm", "10", "--l-range", "30,20"], "reversed --l-range"),
+    (["--target-R-mm", "50", "--N", "3", "--w-mm", "10", "--psi0-deg", "200"], "Psi0 > 180"),
+    (["--target-R-mm", "50", "--w-mm", "10"], "missing --N"),
+])
+def test_design_invalid(flags, case):
+    run_cli(design_main, flags, [], category="invalid values", case=f"design-accordion: {case}", expect={2})
