@@ -1,0 +1,247 @@
+"""APSS curvature: algebraic point set surfaces, as MeshLab's "Colorize curvature (APSS)".
+
+For every vertex an algebraic sphere s_u(x) = u_c + u_l.x + u_q |x|^2 is fitted to the
+weighted neighbourhood with normal constraints (Guennebaud & Gross 2007, closed form of
+Guennebaud, Germann & Gross 2008); the vertex is projected on the MLS surface by
+iterating "fit the sphere at y, project the vertex on it"; the curvature is the
+Weingarten map of the implicit MLS function f(x) = u_c(x) + u_l(x).x + u_q(x)|x|^2
+whose coefficients depend on x through the weights, differentiated exactly (forward
+mode, second order).  Written from the published formulas and the notes in
+``shared/research/scan-apss.md`` (Ponca's ``OrientedSphereFit`` is the same closed form);
+no MeshLab code.
+
+Behaviour kept from MeshLab so that ``filter_scale`` means the same thing there:
+
+* per-point radius r_i = d16 / 2 (d16: distance to the 16th nearest point, the point
+  itself counted);
+* neighbour p_i of x when |x - p_i| < h_i = filter_scale * r_i (the *neighbour's*
+  radius), weight w_i = (1 - d^2 / h_i^2)^4;
+* spherical parameter beta = 1, at most 15 projection iterations.
+
+Differences, on purpose: normals are unit length (MeshLab uses its stored angle-weighted
+normals, |n| ~ 2 pi, which only matters near boundaries and irregular vertices); the
+projection stops when the step is below ``tol`` times the point radius (MeshLab's
+intended test, disabled there by a bug, changes curvature by < 1e-6 relative); the
+plane/sphere switch is relative to the support size rather than an absolute 1e-7;
+``mean`` is H = (k1 + k2)/2 (MeshLab's "Mean" is k1 + k2 = 2 H).
+
+Sign: H > 0 where the surface bends away from its normals (a sphere with outward normals
+has H = +1/R).
+
+References
+----------
+Guennebaud, G. & Gross, M. (2007). Algebraic point set surfaces. ACM TOG 26(3), 23.
+doi:10.1145/1276377.1276406
+Guennebaud, G., Germann, M. & Gross, M. (2008). Dynamic sampling and rendering of
+algebraic point set surfaces. Computer Graphics Forum 27(2), 653-662.
+doi:10.1111/j.1467-8659.2008.01163.x
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _apss_kernel as _k
+
+__all__ = ["Curvature", "point_radii", "apss_curvature"]
+
+#: Neighbour rank (the point itself counted) whose distance, halved, is the point radius.
+RADIUS_NEIGHBOUR = 16
+#: MeshLab's maximum number of projection iterations.
+MAX_ITERATIONS = 15
+#: Projection stop: step below this times the point radius (MeshLab's intended 1e-4).
+PROJECTION_TOL = 1e-4
+#: A vertex whose support holds fewer points than this gets NaN curvature.
+MIN_NEIGHBOURS = 6
+
+
+@dataclass(frozen=True)
+class Curvature:
+    """Per-vertex APSS curvature; NaN where not computed or the fit failed.
+
+    Attributes
+    ----------
+    mean : (n,) float ndarray, 1/length
+        H = (k1 + k2) / 2, positive where the surface bends away from the normals.
+    gaussian : (n,) float ndarray, 1/length^2
+        K = k1 k2.
+    k1, k2 : (n,) float ndarray, 1/length
+        Principal curvatures, k1 >= k2.
+    normal : (n, 3) float ndarray
+        Unit normal of the MLS surface at the projected point.
+    projected : (n, 3) float ndarray
+        The vertex projected on the MLS surface.
+    support : (n,) float ndarray, length
+        Support radius h_i = filter_scale * r_i of each vertex.
+    n_neighbours : (n,) int ndarray
+        Points inside the support at the projected point.
+    centroid_offset : (n,) float ndarray
+        Tangential distance from the projected point to the weighted centroid of its
+        neighbours, divided by the support: ~0 inside a surface, >~ 0.1 near an open
+        boundary or a hole, where APSS is biased.
+    iterations : (n,) int ndarray
+        Projection iterations used.
+    filter_scale : float or None
+        None when a fixed support was given.
+    """
+
+    mean: np.ndarray
+    gaussian: np.ndarray
+    k1: np.ndarray
+    k2: np.ndarray
+    normal: np.ndarray
+    projected: np.ndarray
+    support: np.ndarray
+    n_neighbours: np.ndarray
+    centroid_offset: np.ndarray
+    iterations: np.ndarray
+    filter_scale: float | None
+
+    @property
+    def mean_meshlab(self) -> np.ndarray:
+        """MeshLab's APSS "Mean" output, k1 + k2 = 2 H."""
+        return 2.0 * self.mean
+
+
+def point_radii(points: np.ndarray, k: int = RADIUS_NEIGHBOUR, workers: int = -1) -> np.ndarray:
+    """MeshLab's per-point radius: half the distance to the k-th nearest point.
+
+    Parameters
+    ----------
+    points : (n, 3) float ndarray
+    k : int
+        Neighbour rank, the point itself counted (MeshLab: 16).
+    workers : int
+        Threads of the KD-tree query (-1: all cores).
+
+    Returns
+    -------
+    (n,) float ndarray
+        Same length unit as ``points``.
+    """
+    from scipy.spatial import cKDTree
+
+    P = np.ascontiguousarray(points, dtype=float)
+    k = min(int(k), len(P))
+    d, _ = cKDTree(P).query(P, k=k, workers=workers)
+    return 0.5 * (d[:, -1] if d.ndim == 2 else d)
+
+
+def apss_curvature(
+    points: np.ndarray,
+    normals: np.ndarray,
+    *,
+    filter_scale: float = 10.0,
+    support: float | None = None,
+    radii: np.ndarray | None = None,
+    where: np.ndarray | None = None,
+    tol: float = PROJECTION_TOL,
+    max_iterations: int = MAX_ITERATIONS,
+    beta: float = 1.0,
+) -> Curvature:
+    """APSS mean, Gaussian and principal curvatures at the points.
+
+    Parameters
+    ----------
+    points : (n, 3) float ndarray
+        Surface samples (mesh vertices), any length unit (mm in creaselab).
+    normals : (n, 3) float ndarray
+        Consistently oriented normals (normalised here).
+    filter_scale : float
+        MeshLab's "MLS - Filter scale": support h_i = filter_scale * r_i in units of
+        the point radius r_i (:func:`point_radii`).  Default 10, the paper's setting.
+    support : float, optional
+        A fixed support radius in the length unit instead (overrides filter_scale).
+    radii : (n,) float ndarray, optional
+        Precomputed point radii.
+    where : (n,) bool ndarray, optional
+        Compute only at these points (all points still serve as samples); NaN elsewhere.
+    tol : float
+        Projection stop, in units of the point radius.
+    max_iterations : int
+        Projection iterations (MeshLab: 15).
+    beta : float
+        Spherical parameter: 1 sphere fit (default), 0 plane fit.
+
+    Returns
+    -------
+    Curvature
+
+    Raises
+    ------
+    ValueError
+        On malformed input.
+    """
+    P = np.ascontiguousarray(points, dtype=np.float64)
+    Nn = np.ascontiguousarray(normals, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise ValueError(f"points must be (n, 3), got shape {P.shape}")
+    if Nn.shape != P.shape:
+        raise ValueError(f"normals must have the shape of points {P.shape}, got {Nn.shape}")
+    n = len(P)
+    if n < RADIUS_NEIGHBOUR:
+        raise ValueError(f"need at least {RADIUS_NEIGHBOUR} points, got {n}")
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(Nn))):
+        raise ValueError("points and normals must be finite (clean the scan first)")
+    if support is None and not (filter_scale > 0 and math.isfinite(filter_scale)):
+        raise ValueError(f"filter_scale must be a positive number, got {filter_scale}")
+    if support is not None and not (support > 0 and math.isfinite(support)):
+        raise ValueError(f"support must be a positive length, got {support}")
+    nl = np.linalg.norm(Nn, axis=1)
+    if np.any(nl == 0):
+        raise ValueError("normals must be non-zero")
+    Nn = Nn / nl[:, None]
+    r = point_radii(P) if radii is None else np.asarray(radii, dtype=float)
+    if support is not None:
+        h = np.full(n, float(support))
+        fs = None
+    else:
+        h = float(filter_scale) * r
+        fs = float(filter_scale)
+    if where is None:
+        where_idx = np.arange(n, dtype=np.int64)
+    else:
+        where = np.asarray(where, dtype=bool)
+        if where.shape != (n,):
+            raise ValueError(f"where must be a (n,) bool mask, got shape {where.shape}")
+        where_idx = np.flatnonzero(where).astype(np.int64)
+
+    # Uniform grid on the largest support, points sorted by cell.
+    cell = 1.25 * float(h.max())  # >= largest support + gather margin (_apss_kernel)
+    lo = P.min(axis=0) - 1e-9 * cell
+    dims = np.maximum(np.ceil((P.max(axis=0) - lo) / cell).astype(np.int64), 1)
+    ijk = np.minimum(((P - lo) / cell).astype(np.int64), dims - 1)
+    key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    ncell = int(dims.prod())
+    if ncell > 64_000_000:
+        raise ValueError("support too small for the extent of the points (grid too large)")
+    starts = np.searchsorted(skey, np.arange(ncell + 1)).astype(np.int64)
+    Ps, Ns, Hs = P[order], Nn[order], h[order]
+    inv = np.empty(n, dtype=np.int64)
+    inv[order] = np.arange(n)
+    q = np.sort(inv[where_idx])  # query in cell order for locality
+    max_cell = int(np.diff(starts).max())
+
+    out = _k.apss_all(
+        Ps, Ns, Hs, r[order], starts, dims, lo, cell, q, max_cell,
+        float(tol), int(max_iterations), float(beta), MIN_NEIGHBOURS,
+    )
+    Hq, Kq, k1q, k2q, nq, yq, nnb, off, iters = out
+    idx = order[q]
+    mean = np.full(n, np.nan)
+    gauss = np.full(n, np.nan)
+    K1 = np.full(n, np.nan)
+    K2 = np.full(n, np.nan)
+    normal = np.full((n, 3), np.nan)
+    proj = np.full((n, 3), np.nan)
+    nn = np.zeros(n, dtype=np.int64)
+    co = np.full(n, np.nan)
+    it = np.zeros(n, dtype=np.int64)
+    mean[idx], gauss[idx], K1[idx], K2[idx] = Hq, Kq, k1q, k2q
+    normal[idx], proj[idx], nn[idx], co[idx], it[idx] = nq, yq, nnb, off, iters
+    return Curvature(mean, gauss, K1, K2, normal, proj, h, nn, co, it, fs)
