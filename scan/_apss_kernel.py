@@ -321,7 +321,8 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, q, max_cell, tol, max_iter,
             ok = True
             it = 0
             stop = tol * Rs[v]
-            for it in range(1, max_iter + 1):
+            for _ in range(max_iter):
+                it += 1
                 dg = (y0 - g0) ** 2 + (y1 - g1) ** 2 + (y2 - g2) ** 2
                 if dg > margin * margin:
                     g0, g1, g2 = y0, y1, y2

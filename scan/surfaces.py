@@ -108,7 +108,8 @@ def cylinder(R: float = 50.0, length: float = 150.0, arc_deg: float = 180.0, n: 
                            np.full(nn, 1 / R), np.zeros(nn), bd, "cylinder")
 
 
-def torus(R: float = 50.0, r: float = 20.0, n: int = 20000, *, noise: float = 0.0, rng=None) -> AnalyticSurface:
+def torus(R: float = 50.0, r: float = 20.0, n: int = 20000, *, noise: float = 0.0,
+          rng=None) -> AnalyticSurface:
     """Closed torus, major radius R, minor radius r, outward normals."""
     nu, nv = _grid_counts(n, R / r)
     u = np.linspace(0, 2 * math.pi, nu, endpoint=False)
@@ -124,7 +125,8 @@ def torus(R: float = 50.0, r: float = 20.0, n: int = 20000, *, noise: float = 0.
                            np.maximum(ka, kb), np.minimum(ka, kb), np.full(len(V), np.inf), "torus")
 
 
-def saddle(a: float = 50.0, half: float = 40.0, n: int = 20000, *, noise: float = 0.0, rng=None) -> AnalyticSurface:
+def saddle(a: float = 50.0, half: float = 40.0, n: int = 20000, *, noise: float = 0.0,
+           rng=None) -> AnalyticSurface:
     """Monge patch z = (x^2 - y^2) / (2 a) on [-half, half]^2, normals towards +z."""
     nu, nv = _grid_counts(n, 1.0)
     x = np.linspace(-half, half, nu)

@@ -1,0 +1,165 @@
+"""``analyze-scan MESH``: APSS curvature map, central crease, R and Eq. 1 of a 3D scan.
+
+MESH is a PLY (ascii or binary), OBJ or STL mesh, or a PLY point cloud, in mm.  The scan
+is cleaned (NaN, duplicate vertices, degenerate faces, outliers, small pieces), its APSS
+curvature computed as MeshLab's "Colorize curvature (APSS)" with the same filter scale,
+the central crease extracted as the sharp mountain ridge along the sheet and measured as
+the paper does (SVD plane, best-fit circle, vertices, Eq. 1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+
+from accordion.cli import AnalysisError, InputError, add_pattern_args, make_parser, positive_float, run
+
+__all__ = ["main"]
+
+log = logging.getLogger("creaselab.scan")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = make_parser("analyze-scan", __doc__.splitlines()[0].strip("`: "))
+    p.add_argument("mesh", type=Path, help="PLY, OBJ or STL mesh or PLY point cloud (mm)")
+    p.add_argument("--filter-scale", type=positive_float, default=10.0, metavar="S",
+                   help="APSS kernel scale in point spacings, as MeshLab's 'MLS - Filter scale' (10)")
+    p.add_argument("--support-mm", type=positive_float, default=None, metavar="H",
+                   help="fixed APSS support radius in mm instead of --filter-scale")
+    p.add_argument("--curvature-only", action="store_true",
+                   help="curvature map only, no crease (for surfaces that are not accordions)")
+    add_pattern_args(p)
+    return p
+
+
+def _stats(H, trusted):
+    use = trusted if trusted.any() else np.isfinite(H)
+    if not use.any():
+        return None, None
+    return float(np.median(H[use])), float(np.percentile(np.abs(H[use]), 95))
+
+
+def _handler(args, out) -> dict:
+    from .apss import apss_curvature
+    from .io import ScanFormatError, clean_scan, load_scan, to_input_order
+    from .trust import trusted_mask
+
+    if args.w_mm is not None and args.N is None:
+        raise InputError("--w-mm needs --N (Eq. 1 divides by (N+1) w)")
+    try:
+        raw = load_scan(args.mesh)
+        log.info("read %s: %d vertices, %s faces", args.mesh, len(raw.vertices),
+                 "no" if raw.faces is None else len(raw.faces))
+        scan = clean_scan(raw)
+    except ScanFormatError as exc:
+        raise InputError(f"{exc}; give a PLY, OBJ or STL mesh in mm") from None
+    warnings = []
+    n_removed = int((scan.input_to_clean < 0).sum())
+    if n_removed:
+        reasons = ", ".join(f"{k} {v}" for k, v in scan.removed.items() if v and k != "degenerate_faces")
+        warnings.append(f"{n_removed} input vertices discarded ({reasons}); they are NaN in curvature.ply")
+    try:
+        curv = apss_curvature(scan.vertices, scan.normals, filter_scale=args.filter_scale,
+                              support=args.support_mm)
+    except ValueError as exc:
+        raise InputError(f"cannot compute the curvature: {exc}") from None
+    trusted = trusted_mask(scan.vertices, scan.faces, curv)
+    n_valid = int(np.isfinite(curv.mean).sum())
+    if n_valid == 0:
+        raise AnalysisError("the APSS fit failed everywhere; try a larger --filter-scale")
+    frac = float(trusted.sum() / len(trusted))
+    if frac < 0.5:
+        warnings.append(f"only {100 * frac:.0f}% of the vertices are a full support away from a boundary: "
+                        "curvature elsewhere is biased (try a smaller --filter-scale)")
+    med, p95 = _stats(curv.mean, trusted)
+    support_mm = float(np.median(curv.support))
+    result = {
+        "n_vertices": int(scan.n_input),
+        "n_vertices_used": int(len(scan.vertices)),
+        "removed_vertices": {k: v for k, v in scan.removed.items() if k != "degenerate_faces"},
+        "R_mm": None,
+        "R_mm_ci95": None,
+        "curvature_per_mm": None,
+        "plane_normal": None,
+        "crease_points": [],
+        "vertices": [],
+        "turning_angles_deg": [],
+        "kappa_discrete_per_mm": None,
+        "curvature": {
+            "convention": "H = (k1+k2)/2, 1/mm; sphere with outward normals H = +1/R "
+                          "(MeshLab's APSS 'Mean' is k1+k2 = 2H)",
+            "method": "APSS (Guennebaud & Gross 2007), MeshLab filter conventions",
+            "filter_scale": None if args.support_mm is not None else args.filter_scale,
+            "support_mm": support_mm,
+            "support_mm_p5_p95": [float(np.percentile(curv.support, 5)),
+                                  float(np.percentile(curv.support, 95))],
+            "median_H_per_mm": med,
+            "p95_abs_H_per_mm": p95,
+            "n_trusted": int(trusted.sum()),
+            "trusted_fraction": frac,
+        },
+        "regime": None,
+        "warnings": warnings,
+    }
+    crease = None
+    if not args.curvature_only:
+        from accordion.measure import measure_crease
+
+        from .crease import extract_crease
+
+        L = (args.N + 1) * args.w_mm if args.N is not None and args.w_mm is not None else None
+        crease = extract_crease(scan.vertices, curv.mean, curv.normal, curv.support, trusted=trusted,
+                                expected_length=L)
+        if not crease:
+            raise AnalysisError(f"no trustworthy central crease: {crease.message}; "
+                                "use --curvature-only for surfaces that are not accordions")
+        warnings.extend(crease.warnings)
+        m = measure_crease(crease.points, N=args.N, w=args.w_mm, towards=-crease.up)
+        if not m:
+            raise AnalysisError(f"the crease could not be measured: {m.message}")
+        warnings.extend(m.warnings)
+        d = m.to_dict("mm")
+        d["n_crease_vertices"] = d.pop("n_vertices")
+        result.update(d)
+        result["plane_normal"] = m.plane.normal
+        result["crease_points"] = crease.points
+        result["vertices"] = m.to_input_frame(m.vertices_2d)
+        result["crease_fold_deg"] = crease.fold_deg
+        result["crease_fit_rms_mm"] = crease.rms_mm
+        if math.isfinite(m.R) and m.fit.arc_angle_deg < 1.0:
+            warnings.append("nearly straight: quote curvature_per_mm and its interval, not R")
+        if args.l_mm is not None and args.w_mm is not None:
+            result["l_over_w"] = args.l_mm / args.w_mm
+        warnings.append("regime not measured from scans yet (null)")
+
+    if out.root is not None:
+        from .output import curvature_colours, ply_bytes, render_curvature
+
+        fields = {}
+        for name, arr in (("mean_curvature", curv.mean), ("gaussian_curvature", curv.gaussian),
+                          ("k1", curv.k1), ("k2", curv.k2)):
+            fields[name] = to_input_order(arr, scan.input_to_clean)
+        tr_in = to_input_order(trusted.astype(float), scan.input_to_clean)
+        fields["trusted"] = np.nan_to_num(tr_in).astype(np.uint8)
+        lim = p95 if p95 else 1.0
+        rgb = curvature_colours(fields["mean_curvature"], lim)
+        out.write_bytes("curvature.ply", ply_bytes(raw.vertices, raw.faces, fields, rgb))
+        out.write_with("curvature.png", lambda p: render_curvature(
+            p, scan.vertices, scan.faces, curv.mean, lim,
+            crease=None if crease is None else crease.points,
+            title=f"{args.mesh.name}: APSS mean curvature H"))
+        out.write_json("result.json", result)
+    return result
+
+
+def main(argv=None) -> int:
+    """Entry point of ``analyze-scan``."""
+    return run(_parser(), _handler, argv, inputs=lambda a: [a.mesh])
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

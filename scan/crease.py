@@ -1,0 +1,336 @@
+"""The central crease of a scanned accordion: the sharp mountain ridge along the sheet.
+
+Two stages:
+
+1. *Trace* on the APSS curvature map.  Ridge candidates are the vertices whose signed
+   mean curvature is above half its 99.5th percentile; from a few seeds the ridge is
+   followed in steps of half a support, each step re-centred on the weighted centroid of
+   the candidates in a slab across the ridge, the direction updated with momentum (so
+   that the trace runs straight through the junctions with the transverse creases) and
+   gaps up to ``MAX_GAP`` supports jumped (holes).  Both signs are tried (the normals'
+   orientation is arbitrary); the longest trace wins (with ``expected_length``: the one
+   closest to it).
+2. *Refine* without curvature: APSS spreads a fold over ~10 edges and the candidates'
+   centroid sits below the apex, so every trace point is replaced by the intersection of
+   two lines fitted (least squares, one trimming pass) to the raw vertices of the two
+   flanks in a thin cross-section (``shared/research/scan-apss.md``: "refine after, e.g.
+   intersect plane fits on both sides").  A cross-section whose flanks bend by less than
+   ``MIN_FOLD_DEG`` is not a crease and is dropped.
+
+The result is refused (``success=False``) when no ridge, too short a ridge, or too gentle
+a fold is found.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["CreaseTrace", "extract_crease"]
+
+#: Candidates: signed H above this fraction of its 99.5th percentile.
+CANDIDATE_FRACTION = 0.5
+#: A ridge's peak H must exceed this multiple of the scan's median |H|.
+MIN_PEAK_RATIO = 5.0
+#: Largest hole crossed along the trace, in supports.
+MAX_GAP = 3.0
+#: Smallest bend between the two flanks of a crease cross-section, degrees.
+MIN_FOLD_DEG = 10.0
+#: Momentum of the trace direction (weight of the previous direction).
+MOMENTUM = 0.7
+#: Seeds tried per sign.
+N_SEEDS = 12
+
+
+@dataclass(frozen=True)
+class CreaseTrace:
+    """The extracted central crease.
+
+    Attributes
+    ----------
+    success : bool
+    message : str
+    points : (k, 3) float ndarray, mm
+        Refined crease points, ordered from one end to the other.
+    trace : (j, 3) float ndarray, mm
+        The raw trace on the curvature map.
+    up : (3,) float ndarray
+        Mean direction from the flanks to the ridge (the free edges lie on the other
+        side).
+    fold_deg : float
+        Median bend between the flanks, degrees (positive: a mountain seen from ``up``).
+    rms_mm : float
+        Median rms residual of the flank line fits, mm.
+    sign : int
+        Sign of H on the ridge for the given normals.
+    warnings : tuple of str
+    """
+
+    success: bool
+    message: str
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    trace: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    up: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    fold_deg: float = math.nan
+    rms_mm: float = math.nan
+    sign: int = 0
+    warnings: tuple = ()
+
+    def __bool__(self) -> bool:
+        return bool(self.success)
+
+
+def _unit(v):
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else v
+
+
+def _trace_from(seed, C, W, tree, rho, max_steps):
+    """Follow the ridge from a seed in both directions; returns an ordered (k, 3) array."""
+    idx = tree.query_ball_point(seed, rho)
+    if len(idx) < 5:
+        return None
+    X, w = C[idx], W[idx]
+    p = (w[:, None] * X).sum(0) / w.sum()
+    Y = (X - p) * np.sqrt(w)[:, None]
+    ev, evec = np.linalg.eigh(Y.T @ Y)
+    if ev[2] <= 0 or ev[1] / ev[2] > 0.3:  # not line-like (junction or blob)
+        return None
+    d0 = evec[:, 2]
+    step = 0.5 * rho
+    halves = []
+    for d in (d0, -d0):
+        pts = []
+        q, dd = p.copy(), d.copy()
+        for _ in range(max_steps):
+            found = False
+            for k in range(1, int(MAX_GAP / 0.5) + 1):
+                g = q + k * step * dd
+                ii = tree.query_ball_point(g, rho)
+                if ii:
+                    Xi = C[ii]
+                    along = (Xi - g) @ dd
+                    sel = np.abs(along) < 0.5 * step
+                    if sel.sum() >= 3:
+                        wi = W[ii][sel]
+                        qn = (wi[:, None] * Xi[sel]).sum(0) / wi.sum()
+                        found = True
+                        break
+            if not found:
+                break
+            dn = _unit(qn - q)
+            if dn @ dd < 0.5:  # would turn by > 60 deg: stop rather than follow a side crease
+                break
+            dd = _unit(MOMENTUM * dd + (1 - MOMENTUM) * dn)
+            q = qn
+            pts.append(q)
+            if len(pts) > 3 and np.linalg.norm(q - p) < step and len(pts) * step > 4 * rho:
+                break  # closed loop
+        halves.append(pts)
+    fwd, bwd = halves
+    out = np.array(bwd[::-1] + [p] + fwd)
+    return out
+
+
+def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
+    """Apex of the fold at p: intersection of line fits to the two flanks in the slab across
+    tangent t.  Returns (apex or None, bend in degrees, rms of the fits)."""
+    slab = max(1.5 * spacing, 0.05 * rho)
+    a_in = 2.0 * spacing
+    up = _unit(up - (up @ t) * t)
+    e1 = np.cross(t, up)
+    ii = tree_all.query_ball_point(p, 1.5 * rho)
+    if len(ii) < 20:
+        return None, math.nan, math.nan
+    X = P_all[ii] - p
+    X = X[np.abs(X @ t) < slab]
+    a, b = X @ e1, X @ up
+    lines = []
+    for side in (1, -1):
+        m = side * a > a_in
+        if m.sum() < 6 or np.ptp(a[m]) < 0.3 * rho:
+            return None, math.nan, math.nan
+        A = np.column_stack([a[m], np.ones(m.sum())])
+        y = b[m]
+        coef = np.linalg.lstsq(A, y, rcond=None)[0]
+        r = y - A @ coef
+        mad = 1.4826 * np.median(np.abs(r - np.median(r))) + 1e-12
+        keep = np.abs(r) < 3 * mad + 1e-9
+        if keep.sum() >= 6:
+            coef = np.linalg.lstsq(A[keep], y[keep], rcond=None)[0]
+            r = y[keep] - A[keep] @ coef
+        lines.append((coef, float(np.sqrt(np.mean(r * r)))))
+    (mr, cr), rr = lines[0]
+    (ml, cl), rl = lines[1]
+    ur = _unit(np.array([1.0, mr]))
+    ul = _unit(np.array([-1.0, -ml]))
+    bend = math.degrees(math.pi - math.acos(float(np.clip(ur @ ul, -1, 1))))
+    if mr > ml:  # b(a) convex: a valley seen from `up`
+        bend = -bend
+    rms = 0.5 * (rr + rl)
+    if abs(mr - ml) < 1e-9:
+        return None, bend, rms
+    a_star = (cl - cr) / (mr - ml)
+    if abs(a_star) > 0.5 * rho:
+        return None, bend, rms
+    return p + a_star * e1 + (mr * a_star + cr) * up, bend, rms
+
+
+def _refine(P_all, tree_all, trace, up_of, rho, spacing):
+    """Cross-section refinement of every trace point. Returns (points, bends, rms)."""
+    n = len(trace)
+    out = np.full((n, 3), np.nan)
+    bends = np.full(n, np.nan)
+    rms = np.full(n, np.nan)
+    for i in range(n):
+        t = _unit(trace[min(i + 2, n - 1)] - trace[max(i - 2, 0)])
+        apex, bends[i], rms[i] = _cross_section(P_all, tree_all, trace[i], t, up_of(trace[i]), rho, spacing)
+        if apex is not None:
+            out[i] = apex
+    return out, bends, rms
+
+
+def _extend(P_all, tree_all, pts, up_of, rho, spacing, max_steps):
+    """Continue a refined crease past its ends (boundaries, holes) with cross-sections of
+    the raw vertices only; returns the points added before the first and after the last."""
+    step = 0.5 * rho
+    added = []
+    for end, prev in ((pts[-1], pts[max(len(pts) - 4, 0)]), (pts[0], pts[min(3, len(pts) - 1)])):
+        q, d = end.copy(), _unit(end - prev)
+        new = []
+        for _ in range(max_steps):
+            got = None
+            for k in range(1, int(MAX_GAP / 0.5) + 1):
+                g = q + k * step * d
+                apex, bend, _ = _cross_section(P_all, tree_all, g, d, up_of(g), rho, spacing)
+                if apex is not None and bend >= MIN_FOLD_DEG and np.linalg.norm(apex - g) < 0.5 * rho:
+                    got = apex
+                    break
+            if got is None:
+                break
+            dn = _unit(got - q)
+            if dn @ d < 0.8:
+                break
+            d = _unit(MOMENTUM * d + (1 - MOMENTUM) * dn)
+            q = got
+            new.append(q)
+        added.append(new)
+    after, before = added
+    return before[::-1], after
+
+
+def extract_crease(
+    vertices: np.ndarray,
+    H: np.ndarray,
+    normals: np.ndarray,
+    support: np.ndarray,
+    *,
+    trusted: np.ndarray | None = None,
+    expected_length: float | None = None,
+) -> CreaseTrace:
+    """Find the central crease of an accordion scan as an ordered 3D polyline.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float ndarray, mm
+        Cleaned scan vertices.
+    H : (n,) float ndarray, 1/mm
+        APSS mean curvature (NaN allowed).
+    normals : (n, 3) float ndarray
+        Normals that H's sign refers to.
+    support : (n,) float ndarray, mm
+        APSS support radius per vertex.
+    trusted : (n,) bool ndarray, optional
+        Vertices whose curvature is not biased by a boundary (:func:`scan.trust.trusted_mask`);
+        only they seed and carry the trace (APSS overshoots along free edges, which would
+        otherwise look like long ridges).  Default: every vertex with a curvature.
+    expected_length : float, optional
+        (N + 1) w when the pattern is known, mm.
+
+    Returns
+    -------
+    CreaseTrace
+        Falsy, with a message, when no trustworthy crease is found.
+    """
+    from scipy.spatial import cKDTree
+
+    P = np.asarray(vertices, float)
+    H = np.asarray(H, float)
+    Nrm = np.asarray(normals, float)
+    valid = np.isfinite(H)
+    if trusted is not None:
+        valid &= np.asarray(trusted, bool)
+    if valid.sum() < 50:
+        return CreaseTrace(False, "too few vertices with a curvature")
+    rho = float(np.median(np.asarray(support)[valid]))
+    tree_all = cKDTree(P)
+    dnn, _ = tree_all.query(P[:: max(1, len(P) // 20000)], k=2)
+    spacing = float(np.median(dnn[:, 1]))
+    med_abs = float(np.median(np.abs(H[valid])))
+    max_steps = int(4 * (np.ptp(P, axis=0).max() / (0.5 * rho))) + 10
+    best = None
+    failures = []
+    for sign in (1, -1):
+        sH = sign * H
+        peak = float(np.percentile(sH[valid], 99.5))
+        if not peak > MIN_PEAK_RATIO * med_abs:
+            continue
+        cand = valid & (sH > CANDIDATE_FRACTION * peak)
+        if cand.sum() < 20:
+            continue
+        ci = np.flatnonzero(cand)
+        C, W = P[ci], sH[ci] - CANDIDATE_FRACTION * peak
+        tree = cKDTree(C)
+        Nc = sign * Nrm[ci]
+
+        def up_of(p, tree=tree, Nc=Nc):
+            _, j = tree.query(p, k=min(8, len(Nc)))
+            return _unit(Nc[np.atleast_1d(j)].sum(0))
+
+        order = np.argsort(-W)
+        seeds = []
+        for j in order:
+            if all(np.linalg.norm(C[j] - C[s]) > 3 * rho for s in seeds):
+                seeds.append(j)
+                if len(seeds) == N_SEEDS:
+                    break
+        for j in seeds:
+            tr = _trace_from(C[j], C, W, tree, rho, max_steps)
+            if tr is None or len(tr) < 3:
+                continue
+            pts, bends, rms = _refine(P, tree_all, tr, up_of, rho, spacing)
+            ok = np.all(np.isfinite(pts), axis=1) & (bends >= MIN_FOLD_DEG)
+            if ok.sum() < 3:
+                fold = float(np.nanmedian(bends)) if np.any(np.isfinite(bends)) else math.nan
+                failures.append(fold)
+                continue
+            kept = pts[ok]
+            before, after = _extend(P, tree_all, kept, up_of, rho, spacing, max_steps)
+            full = np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))])
+            length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())
+            score = -abs(length - expected_length) if expected_length else length
+            if best is None or score > best[0]:
+                best = (score, sign, tr, full, length, bends, rms, ok, up_of)
+    if best is None:
+        if failures:
+            f = float(np.nanmax(failures)) if np.any(np.isfinite(failures)) else math.nan
+            return CreaseTrace(False, f"the ridges found are not folds (largest median bend {f:.3g} deg, "
+                                      f"need {MIN_FOLD_DEG} deg)")
+        return CreaseTrace(False, "no sharp ridge in the curvature map (is this an accordion?)")
+    _, sign, tr, pts, length, bends, rms, ok, up_of = best
+    fold = float(np.nanmedian(bends[ok]))
+    if length < 10 * rho:
+        return CreaseTrace(False, f"the longest crease found is only {length:.3g} mm long "
+                                  f"({length / rho:.2g} supports)", trace=tr, fold_deg=fold, sign=sign)
+    if len(pts) < 10:
+        return CreaseTrace(False, f"only {len(pts)} crease cross-sections could be fitted", trace=tr,
+                           fold_deg=fold, sign=sign)
+    warnings = []
+    if ok.mean() < 0.8:
+        warnings.append(f"{(~ok).sum()} of {len(ok)} crease cross-sections were dropped (holes, junctions)")
+    if expected_length and abs(length - expected_length) > 0.25 * expected_length:
+        warnings.append(f"crease length {length:.1f} mm differs from (N+1) w = {expected_length:.1f} mm")
+    up = _unit(np.mean([up_of(p) for p in pts], axis=0))
+    return CreaseTrace(True, "ok", pts, tr, up, fold, float(np.nanmedian(rms[ok])), sign, tuple(warnings))

@@ -1,0 +1,378 @@
+"""Reading scans (PLY ascii/binary, OBJ, STL, point-cloud PLY) and cleaning them.
+
+Every cleaning step keeps the bookkeeping from the input vertices to the cleaned ones,
+so that results can be written back *in input vertex order*: a removed vertex gets NaN,
+a merged duplicate gets the value of the vertex it was merged into.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "ScanFormatError",
+    "RawScan",
+    "CleanScan",
+    "load_scan",
+    "clean_scan",
+    "vertex_normals",
+    "estimate_normals",
+    "to_input_order",
+]
+
+#: File suffixes read by :func:`load_scan`.
+SUFFIXES = (".ply", ".obj", ".stl")
+#: Neighbours of the statistical outlier tests.
+OUTLIER_K = 24
+#: Robust z-score (median + z * 1.4826 MAD) above which a vertex is an outlier.
+OUTLIER_Z = 8.0
+#: An outlier is at least this many point spacings off its neighbours' plane ...
+OUTLIER_MIN_RESIDUAL = 1.5
+#: ... or its neighbours are this many times further than usual.
+OUTLIER_MIN_DISTANCE_RATIO = 3.0
+#: Connected pieces smaller than this fraction of the largest are removed.
+MIN_COMPONENT_FRACTION = 0.02
+
+
+class ScanFormatError(ValueError):
+    """The file is not a readable mesh or point cloud."""
+
+
+@dataclass(frozen=True)
+class RawScan:
+    """A scan as read from disk, in input vertex order.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float ndarray, mm
+    faces : (m, 3) int ndarray or None
+        None for a point cloud.
+    path : Path or None
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray | None
+    path: Path | None = None
+
+
+@dataclass(frozen=True)
+class CleanScan:
+    """A cleaned scan and the map back to the input vertices.
+
+    Attributes
+    ----------
+    vertices : (k, 3) float ndarray, mm
+    faces : (mc, 3) int ndarray or None
+        Into ``vertices``.
+    normals : (k, 3) float ndarray
+        Unit normals (angle-weighted face normals, or PCA normals of a point cloud
+        oriented consistently).
+    input_to_clean : (n,) int ndarray
+        For each input vertex, its cleaned index, or -1 when removed.
+    n_input : int
+    removed : dict of str -> int
+        Input vertices removed, by reason.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray | None
+    normals: np.ndarray
+    input_to_clean: np.ndarray
+    n_input: int
+    removed: dict = field(default_factory=dict)
+
+
+def load_scan(path) -> RawScan:
+    """Read a PLY (ascii or binary), OBJ or STL mesh, or a PLY point cloud.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    RawScan
+        Vertices in file order.  STL stores each triangle's corners separately: they
+        come back as 3 m vertices (merged by :func:`clean_scan`).
+
+    Raises
+    ------
+    ScanFormatError
+        Missing, empty, truncated or non-mesh file, or one without any finite vertex.
+    """
+    import trimesh
+
+    path = Path(path)
+    if not path.is_file():
+        raise ScanFormatError(f"{path}: no such file")
+    if path.suffix.lower() not in SUFFIXES:
+        raise ScanFormatError(f"{path}: unsupported format {path.suffix!r} (use PLY, OBJ or STL)")
+    if path.stat().st_size == 0:
+        raise ScanFormatError(f"{path}: the file is empty")
+    try:
+        obj = trimesh.load(path, process=False, force=None)
+    except Exception as exc:  # noqa: BLE001 - trimesh raises many kinds on bad files
+        raise ScanFormatError(f"{path}: cannot read it as a mesh ({type(exc).__name__}: {exc})") from None
+    if isinstance(obj, trimesh.Scene):
+        geoms = [g for g in obj.geometry.values() if hasattr(g, "vertices")]
+        if len(geoms) != 1:
+            raise ScanFormatError(f"{path}: no mesh or point cloud found" if not geoms else
+                                  f"{path}: holds {len(geoms)} meshes; export one")
+        obj = geoms[0]
+    V = np.asarray(getattr(obj, "vertices", np.zeros((0, 3))), dtype=np.float64)
+    if V.ndim != 2 or V.shape[1] != 3 or len(V) == 0:
+        raise ScanFormatError(f"{path}: no vertices")
+    F = getattr(obj, "faces", None)
+    F = None if F is None or len(F) == 0 else np.asarray(F, dtype=np.int64)
+    if F is not None and (F.ndim != 2 or F.shape[1] != 3):
+        raise ScanFormatError(f"{path}: faces are not triangles")
+    n_finite = int(np.all(np.isfinite(V), axis=1).sum())
+    if n_finite == 0:
+        raise ScanFormatError(f"{path}: every vertex is NaN or infinite")
+    return RawScan(V, F, path)
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Angle-weighted vertex normals of a triangle mesh, unit length (0 if unreferenced).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float ndarray
+    faces : (m, 3) int ndarray
+        Counter-clockwise seen from the side the normals point to.
+
+    Returns
+    -------
+    (n, 3) float ndarray
+    """
+    V = np.asarray(vertices, float)
+    F = np.asarray(faces, np.int64)
+    T = V[F]
+    fn = np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0])
+    ln = np.linalg.norm(fn, axis=1)
+    fn = fn / np.where(ln > 0, ln, 1)[:, None]
+    out = np.zeros_like(V)
+    for c in range(3):
+        e1 = T[:, (c + 1) % 3] - T[:, c]
+        e2 = T[:, (c + 2) % 3] - T[:, c]
+        cosang = np.einsum("ij,ij->i", e1, e2) / np.maximum(
+            np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1), 1e-300)
+        ang = np.arccos(np.clip(cosang, -1, 1))
+        np.add.at(out, F[:, c], fn * ang[:, None])
+    ln = np.linalg.norm(out, axis=1)
+    return out / np.where(ln > 0, ln, 1)[:, None]
+
+
+def _knn(P, k, workers=-1):
+    from scipy.spatial import cKDTree
+
+    k = min(k + 1, len(P))
+    d, i = cKDTree(P).query(P, k=k, workers=workers)
+    return d[:, 1:], i[:, 1:]
+
+
+def _plane_residuals(P, idx, chunk=200_000):
+    """Distance of each point to the PCA plane of its neighbours (itself excluded), and
+    the plane normal."""
+    res = np.empty(len(P))
+    nrm = np.empty((len(P), 3))
+    for s in range(0, len(P), chunk):
+        Q = P[idx[s:s + chunk]]
+        c = Q.mean(axis=1)
+        X = Q - c[:, None, :]
+        C = np.einsum("nki,nkj->nij", X, X)
+        _, vec = np.linalg.eigh(C)
+        n = vec[:, :, 0]
+        nrm[s:s + chunk] = n
+        res[s:s + chunk] = np.abs(np.einsum("ij,ij->i", P[s:s + chunk] - c, n))
+    return res, nrm
+
+
+def _robust_high(x, z, floor):
+    """x above both the robust z-score threshold and an absolute floor."""
+    med = np.median(x)
+    mad = 1.4826 * np.median(np.abs(x - med))
+    return x > max(med + z * mad, floor)
+
+
+def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
+    """Unit PCA normals of a point cloud, oriented consistently.
+
+    Orientation propagates over a k-NN graph (Hoppe et al. 1992, open3d's
+    ``orient_normals_consistent_tangent_plane``); the global sign makes most normals
+    point along the cloud's thinnest principal axis (a scan is seen from one side).
+
+    Parameters
+    ----------
+    points : (n, 3) float ndarray
+    k : int
+        Neighbours of the PCA and of the orientation graph.
+
+    Returns
+    -------
+    (n, 3) float ndarray
+    """
+    import open3d as o3d
+
+    P = np.asarray(points, float)
+    _, idx = _knn(P, k)
+    _, nrm = _plane_residuals(P, idx)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P))
+    pc.normals = o3d.utility.Vector3dVector(nrm)
+    pc.orient_normals_consistent_tangent_plane(k)
+    N = np.asarray(pc.normals).copy()
+    # global sign: along the cloud's thinnest principal axis (a scan is seen from one side)
+    c = P - P.mean(axis=0)
+    axis = np.linalg.svd(c[:: max(1, len(P) // 20000)], full_matrices=False)[2][-1]
+    if np.sum(N @ axis) < 0:
+        N = -N
+    return N
+
+
+def clean_scan(raw: RawScan, *, outlier_z: float = OUTLIER_Z, outlier_k: int = OUTLIER_K,
+               min_component_fraction: float = MIN_COMPONENT_FRACTION) -> CleanScan:
+    """Remove NaN vertices, merge duplicates, drop degenerate faces, statistical outliers
+    and small disconnected pieces; compute normals.
+
+    Outliers are vertices far from the plane of their ``outlier_k`` nearest neighbours,
+    or far from the neighbours themselves, by more than a robust z-score ``outlier_z``
+    (median + z x 1.4826 MAD over the scan).
+
+    Parameters
+    ----------
+    raw : RawScan
+    outlier_z : float
+        ``inf`` disables the outlier tests.
+    outlier_k : int
+    min_component_fraction : float
+        Pieces with fewer vertices than this fraction of the largest piece are removed.
+
+    Returns
+    -------
+    CleanScan
+
+    Raises
+    ------
+    ScanFormatError
+        Fewer than 16 vertices survive.
+    """
+    V0 = np.asarray(raw.vertices, float)
+    n = len(V0)
+    removed = {}
+    alive = np.all(np.isfinite(V0), axis=1)
+    removed["non_finite"] = int(n - alive.sum())
+    # duplicates -> representative (first occurrence)
+    rep = np.arange(n)
+    ia = np.flatnonzero(alive)
+    _, first, inv = np.unique(V0[ia], axis=0, return_index=True, return_inverse=True)
+    rep[ia] = ia[first[inv.ravel()]]
+    dup = alive & (rep != np.arange(n))
+    removed["duplicate_merged"] = int(dup.sum())
+    keep = alive & ~dup  # unique vertices kept so far (input indices)
+    F = None
+    if raw.faces is not None:
+        F = np.asarray(raw.faces, np.int64)
+        okf = np.all((F >= 0) & (F < n), axis=1)
+        F = F[okf]
+        F = rep[F]
+        okf = np.all(alive[F], axis=1)
+        okf &= (F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 0] != F[:, 2])
+        F = F[okf]
+        if len(F):
+            T = V0[F]
+            area2 = np.linalg.norm(np.cross(T[:, 1] - T[:, 0], T[:, 2] - T[:, 0]), axis=1)
+            span = float(np.ptp(V0[keep], axis=0).max()) if keep.any() else 1.0
+            F = F[area2 > 1e-14 * span * span]
+            removed["degenerate_faces"] = int(len(raw.faces) - len(F))
+            ref = np.zeros(n, bool)
+            ref[F.ravel()] = True
+            removed["unreferenced"] = int((keep & ~ref).sum())
+            keep &= ref
+        else:
+            F = None  # no usable face: treat as a point cloud
+    idx_keep = np.flatnonzero(keep)
+    if len(idx_keep) < 16:
+        raise ScanFormatError(f"only {len(idx_keep)} usable vertices (need at least 16)")
+
+    # statistical outliers
+    n_out = 0
+    if math.isfinite(outlier_z) and len(idx_keep) > outlier_k + 1:
+        P = V0[idx_keep]
+        d, nb = _knn(P, outlier_k)
+        res, _ = _plane_residuals(P, nb)
+        scale = np.median(d[:, 0]) + 1e-300
+        # floors (in units of the median nearest-neighbour distance): a sharp fold's apex is
+        # ~0.7 off its neighbours' plane, a boundary vertex's neighbours ~1.5x further away
+        bad = _robust_high(res / scale, outlier_z, OUTLIER_MIN_RESIDUAL) | _robust_high(
+            d.mean(axis=1) / np.median(d.mean(axis=1)), outlier_z, OUTLIER_MIN_DISTANCE_RATIO)
+        keep[idx_keep[bad]] = False
+        n_out = int(bad.sum())
+    removed["outliers"] = n_out
+    if F is not None:
+        F = F[np.all(keep[F], axis=1)]
+
+    # small disconnected pieces
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    idx_keep = np.flatnonzero(keep)
+    local = np.full(n, -1)
+    local[idx_keep] = np.arange(len(idx_keep))
+    m = len(idx_keep)
+    if F is not None:
+        Fl = local[F]
+        rows = np.concatenate([Fl[:, 0], Fl[:, 1], Fl[:, 2]])
+        cols = np.concatenate([Fl[:, 1], Fl[:, 2], Fl[:, 0]])
+    else:
+        P = V0[idx_keep]
+        d, nb = _knn(P, 8)
+        lim = 4.0 * np.median(d[:, 0])
+        ok = d < lim
+        rows = np.repeat(np.arange(m), nb.shape[1])[ok.ravel()]
+        cols = nb.ravel()[ok.ravel()]
+    G = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(m, m))
+    ncomp, lab = connected_components(G, directed=False)
+    sizes = np.bincount(lab, minlength=ncomp)
+    small = sizes[lab] < min_component_fraction * sizes.max()
+    if F is not None:
+        small |= np.bincount(Fl.ravel(), minlength=m) == 0
+    keep[idx_keep[small]] = False
+    removed["small_pieces"] = int(small.sum())
+
+    idx_keep = np.flatnonzero(keep)
+    if len(idx_keep) < 16:
+        raise ScanFormatError(f"only {len(idx_keep)} vertices survive cleaning (need at least 16)")
+    local = np.full(n, -1)
+    local[idx_keep] = np.arange(len(idx_keep))
+    input_to_clean = np.where(alive, local[rep], -1)
+    V = V0[idx_keep]
+    if F is not None:
+        F = local[F[np.all(keep[F], axis=1)]]
+        Nrm = vertex_normals(V, F)
+    else:
+        Nrm = estimate_normals(V)
+    return CleanScan(V, F, Nrm, input_to_clean, n, removed)
+
+
+def to_input_order(values: np.ndarray, input_to_clean: np.ndarray) -> np.ndarray:
+    """Scatter per-cleaned-vertex values back to input vertex order (NaN for removed).
+
+    Parameters
+    ----------
+    values : (k, ...) float ndarray
+    input_to_clean : (n,) int ndarray
+        From :class:`CleanScan`.
+
+    Returns
+    -------
+    (n, ...) float ndarray
+    """
+    values = np.asarray(values, float)
+    out = np.full((len(input_to_clean),) + values.shape[1:], np.nan)
+    ok = input_to_clean >= 0
+    out[ok] = values[input_to_clean[ok]]
+    return out

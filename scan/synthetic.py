@@ -1,0 +1,158 @@
+"""Generated accordion scans with known ground truth (idealised geometry).
+
+The surface: a sharp mountain ridge (the central crease) along a circular arc of radius
+R; two flanks leaving it at ``flank_deg`` below the ridge's tangent plane; pleats that
+fold the flanks about the transverse creases s = i w (a triangle wave whose amplitude
+grows with the distance to the ridge and switches sign across it, as the pattern's
+mountain/valley assignment does).  Then the defects of a structured-light scan: noise,
+holes (one of them on the crease), outlier spikes and a random rigid pose.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from accordion.synthetic import rotation_matrix
+
+from .surfaces import grid_faces
+
+__all__ = ["AccordionScan", "accordion_scan"]
+
+
+@dataclass(frozen=True)
+class AccordionScan:
+    """A generated scan and its truth.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float ndarray, mm
+    faces : (m, 3) int ndarray
+    crease : (k, 3) float ndarray, mm
+        The true central crease, densely sampled, in the scan's (posed) frame.
+    R : float
+        True radius of the crease, mm.
+    is_outlier : (n,) bool ndarray
+    towards : (3,) float ndarray
+        Direction from the crease to the free edges (down the flanks), posed frame.
+    N, w, l : int, float, float
+        Pattern.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    crease: np.ndarray
+    R: float
+    is_outlier: np.ndarray
+    towards: np.ndarray
+    N: int
+    w: float
+    l: float
+
+
+def _tri(x):
+    """Triangle wave of period 2, values in [-1, 1], kinks at the integers."""
+    return 1.0 - 2.0 * np.abs(((x + 1.0) % 2.0) - 1.0)
+
+
+def accordion_scan(
+    R: float = 60.0,
+    N: int = 9,
+    w: float = 10.0,
+    l: float = 30.0,
+    *,
+    spacing: float = 0.4,
+    noise: float = 0.1,
+    flank_deg: float = 30.0,
+    pleat: float = 0.09,
+    n_holes: int = 3,
+    hole_radius: tuple[float, float] = (1.0, 2.5),
+    outlier_fraction: float = 0.005,
+    outlier_range: tuple[float, float] = (1.0, 5.0),
+    pose: bool = True,
+    rng: np.random.Generator | None = None,
+) -> AccordionScan:
+    """Triangle mesh of an idealised folded accordion, as a scanner would return it.
+
+    Parameters
+    ----------
+    R : float
+        Radius of the central crease, mm.
+    N, w, l : int, float, float
+        Pattern: crease length (N+1) w, half-width l of the sheet, mm.
+    spacing : float
+        Grid spacing (about the mean edge length), mm.
+    noise : float
+        Standard deviation of the isotropic vertex noise per axis, mm.
+    flank_deg : float
+        Angle of the flanks below the ridge's tangent plane, degrees.
+    pleat : float
+        Pleat amplitude per mm of distance from the ridge (transverse folds).
+    n_holes : int
+        Holes cut into the surface; the first lies on the crease.
+    hole_radius : (2,) float
+        Range of hole radii, mm.
+    outlier_fraction : float
+        Fraction of vertices displaced by a random vector of length in ``outlier_range``.
+    pose : bool
+        Apply a random rotation and a translation up to 100 mm.
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    AccordionScan
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    L = (N + 1) * w
+    ns = int(round(L / spacing)) + 1
+    nu = 2 * int(round(l / spacing)) + 1
+    s = np.linspace(-L / 2, L / 2, ns)
+    u = np.linspace(-l, l, nu)
+    S, U = np.meshgrid(s, u, indexing="ij")
+    S, U = S.ravel(), U.ravel()
+    phi = S / R
+    C = np.column_stack([np.zeros_like(S), R * np.sin(phi), R * np.cos(phi) - R])
+    Nc = np.column_stack([np.zeros_like(S), -np.sin(phi), -np.cos(phi)])  # towards the centre
+    a = math.radians(flank_deg)
+    ex = np.array([1.0, 0.0, 0.0])
+    au = np.abs(U)
+    X = C + (np.sign(U) * math.cos(a) * au)[:, None] * ex + (math.sin(a) * au)[:, None] * Nc
+    X += (pleat * U * _tri((S + L / 2) / w))[:, None] * Nc
+    F = grid_faces(ns, nu)
+    if noise > 0:
+        X = X + noise * rng.standard_normal(X.shape)
+
+    # holes: delete vertices inside discs of the (s, u) parameter plane
+    keep = np.ones(len(X), bool)
+    for i in range(n_holes):
+        r = rng.uniform(*hole_radius)
+        sc = rng.uniform(-0.35 * L, 0.35 * L)
+        uc = 0.0 if i == 0 else rng.uniform(-0.8 * l, 0.8 * l)
+        keep &= (S - sc) ** 2 + (U - uc) ** 2 > r * r
+    new = np.full(len(X), -1)
+    new[keep] = np.arange(keep.sum())
+    F = F[np.all(keep[F], axis=1)]
+    F = new[F]
+    X = X[keep]
+
+    is_out = np.zeros(len(X), bool)
+    k = int(round(outlier_fraction * len(X)))
+    if k:
+        idx = rng.choice(len(X), k, replace=False)
+        d = rng.standard_normal((k, 3))
+        d /= np.linalg.norm(d, axis=1)[:, None]
+        X[idx] += d * rng.uniform(*outlier_range, size=(k, 1))
+        is_out[idx] = True
+
+    t = np.linspace(-L / 2, L / 2, 2001) / R
+    crease = np.column_stack([np.zeros_like(t), R * np.sin(t), R * np.cos(t) - R])
+    towards = np.array([0.0, 0.0, -1.0])
+    if pose:
+        Q = rotation_matrix(rng.standard_normal(3), rng.uniform(0, 2 * math.pi))
+        T = rng.uniform(-100, 100, 3)
+        X = X @ Q.T + T
+        crease = crease @ Q.T + T
+        towards = Q @ towards
+    return AccordionScan(X, F.astype(np.int64), crease, float(R), is_out, towards, N, float(w), float(l))

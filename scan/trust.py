@@ -1,0 +1,122 @@
+"""Which APSS curvatures to trust: vertices whose support is cut by an open boundary.
+
+APSS fits a sphere to the neighbours inside the support h; near an open boundary or a
+hole the neighbourhood is one-sided and the fit is biased by tens of percent
+(``shared/research/scan-apss.md``).  Measured on 40k-vertex cylinder and saddle patches at
+filter scales 5 and 10 (``benchmarks/results/stability.md``): the 90th percentile of the H
+error is below 0.2% once the vertex is at least h from the boundary, 2-20% between h/2
+and h, and 40-170% within h/4.
+
+* Meshes: a vertex is trusted when its Euclidean distance to the nearest boundary vertex
+  (edge used by one face) is at least its support h; boundary loops smaller than
+  ``TRUST_MIN_HOLE`` h (the one-ring holes left by removed outliers) are ignored.
+* Point clouds (no boundary edges): when the weighted centroid of the neighbours is
+  within ``TRUST_OFFSET`` h of the projected point in the tangent plane.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["boundary_vertices", "boundary_distance", "trusted_mask", "TRUST_OFFSET"]
+
+#: Largest tangential centroid offset (in units of the support) of a trusted vertex of a
+#: point cloud: interior vertices of the test patches stay below 0.02, vertices within h
+#: of a boundary exceed it.
+TRUST_OFFSET = 0.02
+#: Holes smaller than this fraction of the support (e.g. a removed outlier's one ring)
+#: do not make their surroundings untrusted.
+TRUST_MIN_HOLE = 0.25
+
+
+def boundary_vertices(faces: np.ndarray, n: int) -> np.ndarray:
+    """Vertices on an edge used by exactly one face.
+
+    Parameters
+    ----------
+    faces : (m, 3) int ndarray
+    n : int
+        Number of vertices.
+
+    Returns
+    -------
+    (n,) bool ndarray
+    """
+    F = np.asarray(faces, np.int64)
+    E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    key = E[:, 0] * n + E[:, 1]
+    uniq, cnt = np.unique(key, return_counts=True)
+    b = uniq[cnt == 1]
+    out = np.zeros(n, bool)
+    out[b // n] = True
+    out[b % n] = True
+    return out
+
+
+def boundary_distance(points: np.ndarray, faces: np.ndarray, min_hole: float = 0.0) -> np.ndarray:
+    """Euclidean distance from each vertex to the nearest boundary vertex (inf if closed).
+
+    Parameters
+    ----------
+    points : (n, 3) float ndarray
+    faces : (m, 3) int ndarray
+    min_hole : float
+        Boundary loops whose extent (largest bounding-box side) is below this are
+        ignored: a removed outlier leaves a one-ring hole that hardly changes the fit.
+
+    Returns
+    -------
+    (n,) float ndarray
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    P = np.asarray(points, float)
+    n = len(P)
+    F = np.asarray(faces, np.int64)
+    E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+    key = E[:, 0] * n + E[:, 1]
+    uniq, cnt = np.unique(key, return_counts=True)
+    be = uniq[cnt == 1]
+    b = np.zeros(n, bool)
+    if len(be) and min_hole > 0:
+        i, j = be // n, be % n
+        _, lab = connected_components(coo_matrix((np.ones(len(be)), (i, j)), shape=(n, n)), directed=False)
+        bv = np.unique(np.concatenate([i, j]))
+        lb = lab[bv]
+        lo = np.full((lab.max() + 1, 3), np.inf)
+        hi = np.full((lab.max() + 1, 3), -np.inf)
+        np.minimum.at(lo, lb, P[bv])
+        np.maximum.at(hi, lb, P[bv])
+        big = (hi - lo).max(axis=1) >= min_hole
+        b[bv[big[lb]]] = True
+    else:
+        b[be // n] = True
+        b[be % n] = True
+    if not b.any():
+        return np.full(len(P), np.inf)
+    d, _ = cKDTree(P[b]).query(P, workers=-1)
+    return d
+
+
+def trusted_mask(points: np.ndarray, faces: np.ndarray | None, curvature) -> np.ndarray:
+    """Vertices whose APSS curvature is not biased by a boundary.
+
+    Parameters
+    ----------
+    points : (n, 3) float ndarray
+    faces : (m, 3) int ndarray or None
+    curvature : scan.apss.Curvature
+
+    Returns
+    -------
+    (n,) bool ndarray
+        False also where the curvature is NaN.
+    """
+    ok = np.isfinite(curvature.mean)
+    if faces is not None and len(faces):
+        h = curvature.support
+        return ok & (boundary_distance(points, faces, TRUST_MIN_HOLE * float(np.median(h))) >= h)
+    with np.errstate(invalid="ignore"):
+        return ok & (curvature.centroid_offset < TRUST_OFFSET)
