@@ -1,0 +1,46 @@
+"""Crease extraction on generated accordion scans (truth known)."""
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from accordion.measure import measure_crease
+from scan.apss import apss_curvature
+from scan.crease import extract_crease
+from scan.io import RawScan, clean_scan
+from scan.surfaces import cylinder
+from scan.synthetic import accordion_scan
+from scan.trust import trusted_mask
+
+
+def _extract(V, F, **kw):
+    c = clean_scan(RawScan(V, F))
+    curv = apss_curvature(c.vertices, c.normals, filter_scale=10)
+    t = trusted_mask(c.vertices, c.faces, curv)
+    return extract_crease(c.vertices, curv.mean, curv.normal, curv.support, trusted=t, **kw)
+
+
+@pytest.mark.parametrize("seed, kw", [
+    (1, {}),
+    (2, {"R": 45.0, "spacing": 0.5, "flank_deg": 40.0}),
+    (3, {"noise": 0.05, "N": 13, "w": 8.0, "l": 25.0, "R": 80.0}),
+])
+def test_generated_accordion(seed, kw):
+    A = accordion_scan(rng=np.random.default_rng(seed), **kw)
+    tr = _extract(A.vertices, A.faces, expected_length=(A.N + 1) * A.w)
+    assert tr, tr.message
+    d = cKDTree(A.crease).query(tr.points)[0]
+    assert d.max() < 0.3  # issue 6: crease polyline within 0.3 mm
+    m = measure_crease(tr.points, N=A.N, w=A.w, towards=-tr.up)
+    assert abs(m.R / A.R - 1) < 0.02  # issue 6: R within 2%
+    assert m.curvature > 0  # arch standing on its free edges
+    length = np.linalg.norm(np.diff(tr.points, axis=0), axis=1).sum()
+    assert length > 0.9 * (A.N + 1) * A.w
+    assert abs(tr.fold_deg - 2 * kw.get("flank_deg", 30.0)) < 8
+
+
+def test_smooth_surface_is_refused():
+    S = cylinder(R=30.0, n=20000)
+    tr = _extract(S.vertices, S.faces)
+    assert not tr
+    assert "ridge" in tr.message or "fold" in tr.message

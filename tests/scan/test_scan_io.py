@@ -1,0 +1,90 @@
+"""Reading and cleaning scans; the input-order bookkeeping."""
+
+import numpy as np
+import pytest
+import trimesh
+
+from scan.io import RawScan, ScanFormatError, clean_scan, load_scan, to_input_order
+from scan.surfaces import saddle
+
+
+@pytest.fixture(scope="module")
+def mesh():
+    S = saddle(n=2500)
+    return trimesh.Trimesh(S.vertices, S.faces, process=False)
+
+
+@pytest.mark.parametrize("name, kw", [("m.ply", {}), ("a.ply", {"encoding": "ascii"}), ("m.obj", {}),
+                                      ("m.stl", {})])
+def test_formats_round_trip(tmp_path, mesh, name, kw):
+    p = tmp_path / name
+    mesh.export(p, **kw)
+    raw = load_scan(p)
+    assert raw.faces is not None
+    if name.endswith(".stl"):
+        assert len(raw.vertices) == 3 * len(mesh.faces)  # triangle soup, merged by cleaning
+        c = clean_scan(raw)
+        assert len(c.vertices) == len(mesh.vertices)
+        assert c.removed["duplicate_merged"] == 3 * len(mesh.faces) - len(mesh.vertices)
+    else:
+        np.testing.assert_allclose(raw.vertices, mesh.vertices, atol=1e-5)  # float32 PLY
+
+
+def test_point_cloud(tmp_path, mesh):
+    p = tmp_path / "pc.ply"
+    trimesh.PointCloud(mesh.vertices).export(p)
+    raw = load_scan(p)
+    assert raw.faces is None
+    c = clean_scan(raw)
+    assert c.faces is None and len(c.vertices) == len(mesh.vertices)
+    # PCA normals, consistently oriented, along the exact ones up to one global sign
+    S = saddle(n=2500)
+    dots = np.einsum("ij,ij->i", c.normals, S.normals[c.input_to_clean >= 0])
+    assert np.all(np.abs(dots) > 0.95)
+    assert np.all(dots > 0) or np.all(dots < 0)
+
+
+@pytest.mark.parametrize("content, match", [
+    (b"", "empty"),
+    (b"hello world\n", "mesh"),
+    (b"ply\nformat binary_little_endian 1.0\nelement vertex 100\nproperty float x\nproperty float y\n"
+     b"property float z\nend_header\n" + b"\x00" * 40, "read"),
+])
+def test_bad_files(tmp_path, content, match):
+    p = tmp_path / "bad.ply"
+    p.write_bytes(content)
+    with pytest.raises(ScanFormatError, match=match):
+        load_scan(p)
+
+
+def test_nan_only_and_missing(tmp_path):
+    p = tmp_path / "nan.ply"
+    trimesh.PointCloud(np.full((50, 3), np.nan)).export(p)
+    with pytest.raises(ScanFormatError):
+        load_scan(p)
+    with pytest.raises(ScanFormatError, match="no such file"):
+        load_scan(tmp_path / "missing.ply")
+
+
+def test_cleaning_keeps_input_order(mesh):
+    V = np.array(mesh.vertices, float)
+    F = np.array(mesh.faces)
+    n = len(V)
+    V = np.vstack([V, V[:5], [[np.nan, 0, 0]], [[1e3, 1e3, 1e3]] * 20])  # duplicates, NaN, a far piece
+    far = np.arange(n + 6, n + 26)
+    F = np.vstack([F, [[n, n + 1, n + 2]], [[far[0], far[1], far[2]]]])
+    V[far] += np.random.default_rng(0).normal(size=(20, 3))
+    rng = np.random.default_rng(1)
+    spikes = rng.choice(n, 10, replace=False)
+    V[spikes, 2] += 8.0  # outliers: 8 mm off a surface sampled every ~1.6 mm
+    c = clean_scan(RawScan(V, F))
+    m = c.input_to_clean
+    assert m[n + 5] == -1  # NaN vertex
+    np.testing.assert_array_equal(m[n:n + 5], m[:5])  # duplicates map to their representative
+    assert np.all(m[far] == -1)  # small disconnected piece
+    assert np.all(m[spikes] == -1)
+    assert c.removed["outliers"] <= 10 + 5  # spikes, at most a few neighbours
+    vals = np.arange(len(c.vertices), dtype=float)
+    back = to_input_order(vals, m)
+    assert np.isnan(back[n + 5]) and back[n] == back[0]
+    np.testing.assert_allclose(c.vertices[m[m >= 0]], V[m >= 0])
