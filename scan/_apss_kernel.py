@@ -1,9 +1,9 @@
 """numba kernel of :mod:`scan.apss`: per-vertex sphere fit, projection, exact MLS derivatives.
 
-Points arrive sorted by grid cell (cell size >= 1.25 x the largest support).  Each
+Points arrive sorted by grid cell (cell size >= (1 + GATHER_MARGIN) x the largest support).  Each
 query gathers its candidate neighbours once into a local buffer (coordinates relative
 to the vertex, for round-off) and reuses them over the projection iterations; it
-regathers only when the projection moved further than a quarter of the support.
+regathers only when the projection moved further than GATHER_MARGIN supports.
 
 The second derivatives of f(x) = u_c(x) + u_l(x).x + u_q(x)|x|^2 are propagated in
 forward mode: every quantity is a tuple (value, gradient[3], Hessian[6: xx xy xz yy yz zz]).
@@ -153,13 +153,15 @@ def _project(x0, x1, x2, uc, ul0, ul1, ul2, uq, hmax):
 
 @nb.njit(cache=True)
 def _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta):
-    """Exact gradient and Hessian of the MLS function at y -> (ok, H, K, k1, k2, n)."""
+    """Exact gradient and Hessian of the MLS function at y -> (ok, H, K, k1, k2, n, number of
+    neighbours, weighted centroid)."""
     # accumulators: value, gradient, Hessian of the 9 weighted moments
     V = np.zeros(9)
     G = np.zeros((9, 3))
     A = np.zeros(9)        # sum of -8 t^3 / h^2 * channel (isotropic part of the Hessian)
     B = np.zeros((9, 6))   # sum of 48 t^2 / h^4 * channel * d d^T
     ch = np.empty(9)
+    nnb = 0
     for j in range(m):
         d0 = y0 - cp[j, 0]
         d1 = y1 - cp[j, 1]
@@ -167,6 +169,7 @@ def _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta):
         dd = d0 * d0 + d1 * d1 + d2 * d2
         h2 = ch2[j]
         if dd < h2:
+            nnb += 1
             ih2 = 1.0 / h2
             t = 1.0 - dd * ih2
             t2 = t * t
@@ -200,8 +203,10 @@ def _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta):
                 B[c, 3] += b11 * v
                 B[c, 4] += b12 * v
                 B[c, 5] += b22 * v
+    bad = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, nnb, 0.0, 0.0, 0.0)
     if V[0] <= 0.0:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return bad
+    mc0, mc1, mc2 = V[1] / V[0], V[2] / V[0], V[3] / V[0]
     D = []
     for c in range(9):
         D.append((V[c], G[c, 0], G[c, 1], G[c, 2],
@@ -213,7 +218,7 @@ def _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta):
     num = _dadd(Spn, _dscale(_dadd(_dadd(_dmul(Sp0, mn0), _dmul(Sp1, mn1)), _dmul(Sp2, mn2)), -1.0))
     den = _dadd(Spp, _dscale(_dadd(_dadd(_dmul(Sp0, mp0), _dmul(Sp1, mp1)), _dmul(Sp2, mp2)), -1.0))
     if den[0] <= 0.0:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return bad
     uq = _dscale(_dmul(num, _dinv(den)), 0.5 * beta)
     m2uq = _dscale(uq, -2.0)
     ul0 = _dadd(mn0, _dmul(m2uq, mp0))
@@ -229,7 +234,7 @@ def _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta):
     g0, g1, g2 = f[1], f[2], f[3]
     lg = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
     if not lg > 0.0:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        return bad
     n0, n1, n2 = g0 / lg, g1 / lg, g2 / lg
     # tangent basis
     if abs(n0) < 0.9:
@@ -255,7 +260,7 @@ def _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta):
     H = 0.5 * (m00 + m11)
     K = m00 * m11 - m01 * m01
     disc = math.sqrt(0.25 * (m00 - m11) ** 2 + m01 * m01)
-    return True, H, K, H + disc, H - disc, n0, n1, n2
+    return True, H, K, H + disc, H - disc, n0, n1, n2, nnb, mc0, mc1, mc2
 
 
 @nb.njit(cache=True)
@@ -346,10 +351,9 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, q, max_cell, tol, max_iter,
             if dg > margin * margin:
                 m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, Ps, Ns, Hs, starts, dims, lo,
                             cell, margin, cp, cn, ch2)
-            ok2, uc, ul0, ul1, ul2, uq, nnb, mp0, mp1, mp2 = _fit_sphere(y0, y1, y2, cp, cn, ch2, m, beta)
-            ok, H, K, k1, k2, n0, n1, n2 = _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta)
+            ok, H, K, k1, k2, n0, n1, n2, nnb, mp0, mp1, mp2 = _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta)
             outnb[qi] = nnb
-            if not (ok and ok2) or nnb < min_nb:
+            if not ok or nnb < min_nb:
                 continue
             outH[qi], outK[qi], outk1[qi], outk2[qi] = H, K, k1, k2
             outn[qi, 0], outn[qi, 1], outn[qi, 2] = n0, n1, n2

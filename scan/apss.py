@@ -83,9 +83,12 @@ class Curvature:
         neighbours, divided by the support: ~0 inside a surface, >~ 0.1 near an open
         boundary or a hole, where APSS is biased.
     iterations : (n,) int ndarray
-        Projection iterations used.
+        Projection iterations used (0 where interpolated or not computed).
     filter_scale : float or None
         None when a fixed support was given.
+    evaluated : (n,) bool ndarray
+        Where APSS itself ran; elsewhere (with ``eval_spacing``) the values are
+        interpolated from the nearest evaluated vertices.
     """
 
     mean: np.ndarray
@@ -99,6 +102,7 @@ class Curvature:
     centroid_offset: np.ndarray
     iterations: np.ndarray
     filter_scale: float | None
+    evaluated: np.ndarray
 
     @property
     def mean_meshlab(self) -> np.ndarray:
@@ -141,6 +145,7 @@ def apss_curvature(
     tol: float = PROJECTION_TOL,
     max_iterations: int = MAX_ITERATIONS,
     beta: float = 1.0,
+    eval_spacing: float | None = None,
 ) -> Curvature:
     """APSS mean, Gaussian and principal curvatures at the points.
 
@@ -165,6 +170,13 @@ def apss_curvature(
         Projection iterations (MeshLab: 15).
     beta : float
         Spherical parameter: 1 sphere fit (default), 0 plane fit.
+    eval_spacing : float, optional
+        Run APSS only at one vertex per voxel of ``eval_spacing`` x the median support
+        and interpolate the others (inverse-distance weights over the 6 nearest evaluated
+        vertices).  The curvature map cannot resolve details finer than the support, so
+        0.2-0.25 evaluates ~1/5 of the vertices of an s = 10 map at a measured accuracy
+        cost below the noise (``docs/scan_accuracy.md``).  Default: every vertex (as
+        MeshLab).
 
     Returns
     -------
@@ -202,15 +214,20 @@ def apss_curvature(
         h = float(filter_scale) * r
         fs = float(filter_scale)
     if where is None:
-        where_idx = np.arange(n, dtype=np.int64)
+        where = np.ones(n, bool)
     else:
         where = np.asarray(where, dtype=bool)
         if where.shape != (n,):
             raise ValueError(f"where must be a (n,) bool mask, got shape {where.shape}")
-        where_idx = np.flatnonzero(where).astype(np.int64)
+    evaluate = where.copy()
+    if eval_spacing is not None:
+        if not (eval_spacing > 0 and math.isfinite(eval_spacing)):
+            raise ValueError(f"eval_spacing must be positive, got {eval_spacing}")
+        evaluate = where & _voxel_representatives(P, eval_spacing * float(np.median(h)))
+    where_idx = np.flatnonzero(evaluate).astype(np.int64)
 
     # Uniform grid on the largest support, points sorted by cell.
-    cell = 1.25 * float(h.max())  # >= largest support + gather margin (_apss_kernel)
+    cell = (1.0 + _k.GATHER_MARGIN) * float(h.max())  # >= largest support + gather margin
     lo = P.min(axis=0) - 1e-9 * cell
     dims = np.maximum(np.ceil((P.max(axis=0) - lo) / cell).astype(np.int64), 1)
     ijk = np.minimum(((P - lo) / cell).astype(np.int64), dims - 1)
@@ -244,4 +261,36 @@ def apss_curvature(
     it = np.zeros(n, dtype=np.int64)
     mean[idx], gauss[idx], K1[idx], K2[idx] = Hq, Kq, k1q, k2q
     normal[idx], proj[idx], nn[idx], co[idx], it[idx] = nq, yq, nnb, off, iters
-    return Curvature(mean, gauss, K1, K2, normal, proj, h, nn, co, it, fs)
+    rest = where & ~evaluate
+    if rest.any():
+        _interpolate(P, evaluate & np.isfinite(mean), rest, (mean, gauss, K1, K2, co), normal, nn)
+    return Curvature(mean, gauss, K1, K2, normal, proj, h, nn, co, it, fs, evaluate)
+
+
+def _voxel_representatives(P: np.ndarray, voxel: float) -> np.ndarray:
+    """One point per occupied voxel (the first in input order) -> (n,) bool mask."""
+    ijk = np.floor((P - P.min(axis=0)) / voxel).astype(np.int64)
+    _, first = np.unique(ijk, axis=0, return_index=True)
+    m = np.zeros(len(P), bool)
+    m[first] = True
+    return m
+
+
+def _interpolate(P, src, dst, scalars, normal, nn, k=6):
+    """Inverse-distance interpolation of per-vertex values from src to dst vertices."""
+    from scipy.spatial import cKDTree
+
+    si = np.flatnonzero(src)
+    di = np.flatnonzero(dst)
+    if len(si) == 0:
+        return
+    k = min(k, len(si))
+    d, j = cKDTree(P[si]).query(P[di], k=k, workers=-1)
+    d, j = d.reshape(len(di), k), j.reshape(len(di), k)
+    w = 1.0 / (d + 1e-12 * (d.max() + 1.0)) ** 2
+    w /= w.sum(axis=1, keepdims=True)
+    for arr in scalars:
+        arr[di] = np.einsum("ij,ij->i", w, arr[si][j])
+    nrm = np.einsum("ij,ijk->ik", w, normal[si][j])
+    normal[di] = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
+    nn[di] = nn[si][j[:, 0]]

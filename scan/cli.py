@@ -30,6 +30,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="APSS kernel scale in point spacings, as MeshLab's 'MLS - Filter scale' (10)")
     p.add_argument("--support-mm", type=positive_float, default=None, metavar="H",
                    help="fixed APSS support radius in mm instead of --filter-scale")
+    p.add_argument("--eval-spacing", type=positive_float, default=0.25, metavar="F",
+                   help="run APSS at one vertex per voxel of F supports and interpolate the rest (0.25)")
+    p.add_argument("--every-vertex", action="store_true",
+                   help="run APSS at every vertex, as MeshLab does (slower, same accuracy)")
     p.add_argument("--curvature-only", action="store_true",
                    help="curvature map only, no crease (for surfaces that are not accordions)")
     add_pattern_args(p)
@@ -64,7 +68,8 @@ def _handler(args, out) -> dict:
         warnings.append(f"{n_removed} input vertices discarded ({reasons}); they are NaN in curvature.ply")
     try:
         curv = apss_curvature(scan.vertices, scan.normals, filter_scale=args.filter_scale,
-                              support=args.support_mm)
+                              support=args.support_mm,
+                              eval_spacing=None if args.every_vertex else args.eval_spacing)
     except ValueError as exc:
         raise InputError(f"cannot compute the curvature: {exc}") from None
     trusted = trusted_mask(scan.vertices, scan.faces, curv)
@@ -99,6 +104,8 @@ def _handler(args, out) -> dict:
                                   float(np.percentile(curv.support, 95))],
             "median_H_per_mm": med,
             "p95_abs_H_per_mm": p95,
+            "eval_spacing": None if args.every_vertex else args.eval_spacing,
+            "evaluated_fraction": float(curv.evaluated.mean()),
             "n_trusted": int(trusted.sum()),
             "trusted_fraction": frac,
         },

@@ -110,3 +110,16 @@ def test_bad_input():
     P[3, 0] = np.nan
     with pytest.raises(ValueError, match="finite"):
         apss_curvature(P, np.ones_like(P))
+
+
+def test_eval_spacing_interpolates_at_small_cost():
+    S = torus(n=40000, noise=0.1, rng=np.random.default_rng(2))
+    full = apss_curvature(S.vertices, S.normals, filter_scale=10)
+    fast = apss_curvature(S.vertices, S.normals, filter_scale=10, eval_spacing=0.25)
+    assert 0.1 < fast.evaluated.mean() < 0.3
+    np.testing.assert_array_equal(fast.mean[fast.evaluated], full.mean[fast.evaluated])
+    k = np.abs(S.k1).max()
+    e_full = np.median(np.abs(full.mean - S.H)) / k
+    e_fast = np.median(np.abs(fast.mean - S.H)) / k
+    # measured (benchmarks/results/scan_apss.md): interpolation does not add error under noise
+    assert e_fast < 1.1 * e_full
