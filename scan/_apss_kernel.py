@@ -22,7 +22,7 @@ if "NUMBA_THREADING_LAYER" not in os.environ:
     # or workqueue layers are enough for one flat prange.
     nb.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
 
-GATHER_MARGIN = 0.25  # regather when the projection moved further than this x support
+GATHER_MARGIN = 0.1  # regather when the projection moved further than this x support
 
 
 # ---- second-order forward-mode arithmetic on 10-tuples --------------------------------

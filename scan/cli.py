@@ -1,6 +1,7 @@
 """``analyze-scan MESH``: APSS curvature map, central crease, R and Eq. 1 of a 3D scan.
 
-MESH is a PLY (ascii or binary), OBJ or STL mesh, or a PLY point cloud, in mm.  The scan
+MESH is a PLY (ascii or binary), OBJ or STL mesh, or a PLY point cloud, in mm (several
+partial scans: registered onto the first, FPFH + RANSAC then ICP, and fused).  The scan
 is cleaned (NaN, duplicate vertices, degenerate faces, outliers, small pieces), its APSS
 curvature computed as MeshLab's "Colorize curvature (APSS)" with the same filter scale,
 the central crease extracted as the sharp mountain ridge along the sheet and measured as
@@ -25,7 +26,9 @@ log = logging.getLogger("creaselab.scan")
 
 def _parser() -> argparse.ArgumentParser:
     p = make_parser("analyze-scan", __doc__.splitlines()[0].strip("`: "))
-    p.add_argument("mesh", type=Path, help="PLY, OBJ or STL mesh or PLY point cloud (mm)")
+    p.add_argument("mesh", type=Path, nargs="+",
+                   help="PLY, OBJ or STL mesh or PLY point cloud (mm); several partial scans are "
+                        "registered onto the first and fused")
     p.add_argument("--filter-scale", type=positive_float, default=10.0, metavar="S",
                    help="APSS kernel scale in point spacings, as MeshLab's 'MLS - Filter scale' (10)")
     p.add_argument("--support-mm", type=positive_float, default=None, metavar="H",
@@ -54,10 +57,22 @@ def _handler(args, out) -> dict:
 
     if args.w_mm is not None and args.N is None:
         raise InputError("--w-mm needs --N (Eq. 1 divides by (N+1) w)")
+    registration = None
     try:
-        raw = load_scan(args.mesh)
-        log.info("read %s: %d vertices, %s faces", args.mesh, len(raw.vertices),
-                 "no" if raw.faces is None else len(raw.faces))
+        raws = []
+        for path in args.mesh:
+            raws.append(load_scan(path))
+            log.info("read %s: %d vertices, %s faces", path, len(raws[-1].vertices),
+                     "no" if raws[-1].faces is None else len(raws[-1].faces))
+        if len(raws) > 1:
+            from .register import fuse_scans
+
+            raw, regs = fuse_scans(raws)
+            registration = [{"scan": str(p), "fitness": r.fitness, "rmse_mm": r.rmse_mm,
+                             "transform": r.transform} for p, r in zip(args.mesh, regs, strict=True)]
+            log.info("fused %d scans: %d vertices", len(raws), len(raw.vertices))
+        else:
+            raw = raws[0]
         scan = clean_scan(raw)
     except ScanFormatError as exc:
         raise InputError(f"{exc}; give a PLY, OBJ or STL mesh in mm") from None
@@ -110,8 +125,12 @@ def _handler(args, out) -> dict:
             "trusted_fraction": frac,
         },
         "regime": None,
+        "n_scans": len(args.mesh),
+        "registration": registration,
         "warnings": warnings,
     }
+    if registration and min(r["fitness"] for r in registration) < 0.3:
+        warnings.append("a scan overlaps the first by < 30% after registration: check the fusion")
     crease = None
     if not args.curvature_only:
         from accordion.measure import measure_crease
@@ -158,14 +177,14 @@ def _handler(args, out) -> dict:
         out.write_with("curvature.png", lambda p: render_curvature(
             p, scan.vertices, scan.faces, curv.mean, lim,
             crease=None if crease is None else crease.points,
-            title=f"{args.mesh.name}: APSS mean curvature H"))
+            title=f"{args.mesh[0].name}: APSS mean curvature H"))
         out.write_json("result.json", result)
     return result
 
 
 def main(argv=None) -> int:
     """Entry point of ``analyze-scan``."""
-    return run(_parser(), _handler, argv, inputs=lambda a: [a.mesh])
+    return run(_parser(), _handler, argv, inputs=lambda a: list(a.mesh))
 
 
 if __name__ == "__main__":
