@@ -158,9 +158,13 @@ def _handler(args, out) -> dict:
         result["crease_fit_rms_mm"] = crease.rms_mm
         if math.isfinite(m.R) and m.fit.arc_angle_deg < 1.0:
             warnings.append("nearly straight: quote curvature_per_mm and its interval, not R")
-        if args.l_mm is not None and args.w_mm is not None:
-            result["l_over_w"] = args.l_mm / args.w_mm
-        warnings.append("regime not measured from scans yet (null)")
+        warnings.append("regime is not measured from scans yet (null); regime_predicted is the paper's "
+                        "l/w rule, not a measurement")
+    if args.l_mm is not None and args.w_mm is not None:
+        lw = args.l_mm / args.w_mm
+        result["l_over_w"] = lw
+        # paper (Figs. 3-6): l1 ~ 1.5 w, l2 ~ 9 w -- a prediction, never the measured regime
+        result["regime_predicted"] = "I" if lw < 1.5 else ("II" if lw < 9.0 else "III")
 
     if out.root is not None:
         from .output import curvature_colours, ply_bytes, render_curvature
