@@ -98,3 +98,16 @@ def test_nan_only_exits_2(tmp_path, capsys):
 def test_bad_flag_exits_2(accordion_ply, capsys):
     code, _, err = _run([str(accordion_ply[0]), "--filter-scale", "-3"], capsys)
     assert code == 2 and err.strip().splitlines()[-1].startswith("error:")
+
+
+def test_point_cloud_accordion(tmp_path, capsys):
+    from scan.synthetic import accordion_scan
+
+    A = accordion_scan(rng=np.random.default_rng(2))
+    p = tmp_path / "cloud.ply"
+    trimesh.PointCloud(A.vertices).export(p)
+    code, stdout, err = _run([str(p), "--json", "--N", "9", "--w-mm", "10"], capsys)
+    assert code == 0, err
+    d = json.loads(stdout)
+    assert abs(d["R_mm"] / A.R - 1) < 0.02
+    assert cKDTree(A.crease).query(np.array(d["crease_points"]))[0].max() < 0.3
