@@ -130,7 +130,7 @@ def render_curvature(path, vertices: np.ndarray, faces: np.ndarray | None, H: np
     ax.set_xlabel("mm")
     ax.set_ylabel("mm")
     ax.set_title(title or "APSS mean curvature H")
-    cb = fig.colorbar(art, ax=ax, shrink=0.85)
+    cb = fig.colorbar(art, ax=ax, shrink=0.85, pad=0.14)  # room for the m^-1 axis on its left
     cb.set_label("H (1/mm)")
     sec = cb.ax.secondary_yaxis("left", functions=(lambda x: 1000 * x, lambda x: x / 1000))
     sec.set_ylabel("H (m$^{-1}$)")

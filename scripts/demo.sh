@@ -11,4 +11,6 @@ towards=$($BIN/python -c "import json;t=json.load(open('sample_data/crease_N13_i
 $BIN/measure-crease sample_data/crease_N13_ideal.csv --N 13 --w-mm 14.3 --towards="$towards" \
   --out "$OUTDIR/measure-crease" --json > "$OUTDIR/measure-crease.json"
 $BIN/python scripts/demo_report.py "$OUTDIR"
+echo "== analyze-scan on a generated accordion scan (synthetic)" >&2
+$BIN/python scripts/demo_scan.py "$OUTDIR"
 echo "demo report: $OUTDIR/report.md" >&2
