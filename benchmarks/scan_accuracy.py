@@ -57,7 +57,8 @@ def main():
     lines = []
     for name in SURFACES:
         lines += [f"\n### {name}\n", "| vertices | noise (% radius) | mode | trusted | median / p90 err H | "
-                  "median / p90 err K | median / p90 err k1 | median / p90 err k2 | s |", "|---" * 9 + "|"]
+                  "median / p90 err K | median / p90 err k1 | median / p90 err k2 | seconds |",
+                  "|---" * 9 + "|"]
         configs = [(20_000, None), (100_000, None), (100_000, 0.25)]
         if not args.no_1m:
             configs.append((1_000_000, 0.25))
