@@ -42,6 +42,12 @@ MIN_FOLD_DEG = 10.0
 MOMENTUM = 0.7
 #: Seeds tried per sign.
 N_SEEDS = 12
+#: The trace and cross-section scale is the median APSS support, but at least this many
+#: point spacings (at small filter scales the support holds too few points to follow a ridge).
+MIN_SCALE_SPACINGS = 10.0
+#: Crease points further than this many robust deviations (and 2 point spacings) from a
+#: quadratic through their neighbours are dropped.
+DESPIKE_Z = 4.0
 
 
 @dataclass(frozen=True)
@@ -192,6 +198,30 @@ def _refine(P_all, tree_all, trace, up_of, rho, spacing):
     return out, bends, rms
 
 
+def _despike(pts, spacing, half=3, passes=2):
+    """Drop crease points far from a quadratic (in arc length) through their neighbours."""
+    for _ in range(passes):
+        n = len(pts)
+        if n < 2 * half + 2:
+            return pts
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        res = np.zeros(n)
+        for i in range(n):
+            lo, hi = max(0, i - half), min(n, i + half + 1)
+            if hi - lo < 2 * half + 1:  # ends: use a one-sided window of the same size
+                lo, hi = (0, 2 * half + 1) if lo == 0 else (n - 2 * half - 1, n)
+            j = np.array([k for k in range(lo, hi) if k != i])
+            A = np.column_stack([np.ones(len(j)), s[j] - s[i], (s[j] - s[i]) ** 2])
+            coef = np.linalg.lstsq(A, pts[j], rcond=None)[0]
+            res[i] = np.linalg.norm(pts[i] - coef[0])
+        mad = 1.4826 * np.median(np.abs(res - np.median(res)))
+        bad = res > max(np.median(res) + DESPIKE_Z * mad, 2.0 * spacing)
+        if not bad.any():
+            return pts
+        pts = pts[~bad]
+    return pts
+
+
 def _extend(P_all, tree_all, pts, up_of, rho, spacing, max_steps):
     """Continue a refined crease past its ends (boundaries, holes) with cross-sections of
     the raw vertices only; returns the points added before the first and after the last."""
@@ -264,10 +294,10 @@ def extract_crease(
         valid &= np.asarray(trusted, bool)
     if valid.sum() < 50:
         return CreaseTrace(False, "too few vertices with a curvature")
-    rho = float(np.median(np.asarray(support)[valid]))
     tree_all = cKDTree(P)
     dnn, _ = tree_all.query(P[:: max(1, len(P) // 20000)], k=2)
     spacing = float(np.median(dnn[:, 1]))
+    rho = max(float(np.median(np.asarray(support)[valid])), MIN_SCALE_SPACINGS * spacing)
     med_abs = float(np.median(np.abs(H[valid])))
     max_steps = int(4 * (np.ptp(P, axis=0).max() / (0.5 * rho))) + 10
     best = None
@@ -308,7 +338,8 @@ def extract_crease(
                 continue
             kept = pts[ok]
             before, after = _extend(P, tree_all, kept, up_of, rho, spacing, max_steps)
-            full = np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))])
+            full = _despike(np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))]),
+                            spacing)
             length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())
             score = -abs(length - expected_length) if expected_length else length
             if best is None or score > best[0]:
