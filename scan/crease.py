@@ -40,8 +40,12 @@ MAX_GAP = 3.0
 MIN_FOLD_DEG = 10.0
 #: Momentum of the trace direction (weight of the previous direction).
 MOMENTUM = 0.7
-#: Seeds tried per sign.
-N_SEEDS = 12
+#: Seeds tried per sign (raw traces), and how many of the best raw traces are refined.
+N_SEEDS = 40
+N_REFINED = 4
+#: With the pattern known, a crease shorter or longer than (N+1) w by more than this
+#: fraction is refused.
+MAX_LENGTH_MISMATCH = 0.5
 #: The trace and cross-section scale is the median APSS support, but at least this many
 #: point spacings (at small filter scales the support holds too few points to follow a ridge).
 MIN_SCALE_SPACINGS = 10.0
@@ -319,17 +323,22 @@ def extract_crease(
             _, j = tree.query(p, k=min(8, len(Nc)))
             return _unit(Nc[np.atleast_1d(j)].sum(0))
 
-        order = np.argsort(-W)
-        seeds = []
-        for j in order:
-            if all(np.linalg.norm(C[j] - C[s]) > 3 * rho for s in seeds):
-                seeds.append(j)
-                if len(seeds) == N_SEEDS:
-                    break
+        # seeds spread over the candidates (farthest-point sampling from the strongest);
+        # cheap raw traces from all of them, refinement only for the most promising
+        seeds = [int(np.argmax(W))]
+        dmin = np.linalg.norm(C - C[seeds[0]], axis=1)
+        while len(seeds) < N_SEEDS and dmin.max() > 2 * rho:
+            seeds.append(int(np.argmax(dmin)))
+            dmin = np.minimum(dmin, np.linalg.norm(C - C[seeds[-1]], axis=1))
+        raw = []
         for j in seeds:
             tr = _trace_from(C[j], C, W, tree, rho, max_steps)
             if tr is None or len(tr) < 3:
                 continue
+            length = float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())
+            raw.append((-abs(length - expected_length) if expected_length else length, tr))
+        raw.sort(key=lambda x: -x[0])
+        for _, tr in raw[:N_REFINED]:
             pts, bends, rms = _refine(P, tree_all, tr, up_of, rho, spacing)
             ok = np.all(np.isfinite(pts), axis=1) & (bends >= MIN_FOLD_DEG)
             if ok.sum() < 3:
@@ -358,6 +367,9 @@ def extract_crease(
     if len(pts) < 10:
         return CreaseTrace(False, f"only {len(pts)} crease cross-sections could be fitted", trace=tr,
                            fold_deg=fold, sign=sign)
+    if expected_length and abs(length - expected_length) > MAX_LENGTH_MISMATCH * expected_length:
+        return CreaseTrace(False, f"the best crease found is {length:.1f} mm long, but (N+1) w = "
+                                  f"{expected_length:.1f} mm", trace=tr, fold_deg=fold, sign=sign)
     warnings = []
     if ok.mean() < 0.8:
         warnings.append(f"{(~ok).sum()} of {len(ok)} crease cross-sections were dropped (holes, junctions)")
