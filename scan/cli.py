@@ -87,7 +87,9 @@ def _handler(args, out) -> dict:
                               eval_spacing=None if args.every_vertex else args.eval_spacing)
     except ValueError as exc:
         raise InputError(f"cannot compute the curvature: {exc}") from None
-    trusted = trusted_mask(scan.vertices, scan.faces, curv)
+    # fused scans: each part's open edges lie inside the other parts' surface, so mesh
+    # boundaries say nothing there; use the point-cloud (centroid offset) criterion
+    trusted = trusted_mask(scan.vertices, scan.faces if len(args.mesh) == 1 else None, curv)
     n_valid = int(np.isfinite(curv.mean).sum())
     if n_valid == 0:
         raise AnalysisError("the APSS fit failed everywhere; try a larger --filter-scale")
