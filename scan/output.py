@@ -114,7 +114,7 @@ def render_curvature(path, vertices: np.ndarray, faces: np.ndarray | None, H: np
         hf = np.nanmean(np.where(np.isfinite(H[F]), H[F], np.nan), axis=1) if len(F) else np.zeros(0)
         good = np.isfinite(hf)
         F, hf = F[good], hf[good]
-        step = max(1, len(F) // 400000)
+        step = max(1, len(F) // 150000)  # a 900 x 700 px picture shows no more
         art = ax.tripcolor(XY[:, 0], XY[:, 1], F[::step], facecolors=hf[::step], cmap="coolwarm",
                            norm=norm, shading="flat", rasterized=True)
     else:
