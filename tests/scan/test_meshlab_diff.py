@@ -38,3 +38,15 @@ def test_H_is_meshlab_mean_over_two(surface, s):
     rel = np.abs(c.mean - ml / 2) / np.abs(ml / 2)
     med = np.median(rel[t])
     assert med <= 0.02, f"median relative difference {med:.4f} at s={s}"
+
+
+@pytest.mark.parametrize("s", [2, 5, 10])
+def test_with_our_own_normals(surface, s):
+    """The library's own path: unit angle-weighted normals (MeshLab's have |n| ~ 2 pi and vary
+    with the one-ring; measured difference 0.07-0.45% median on the noisy torus)."""
+    from scan.io import vertex_normals
+
+    ml, _ = _meshlab_mean(surface.vertices, surface.faces, s)
+    c = apss_curvature(surface.vertices, vertex_normals(surface.vertices, surface.faces), filter_scale=s)
+    t = trusted_mask(surface.vertices, surface.faces, c)
+    assert np.median((np.abs(c.mean - ml / 2) / np.abs(ml / 2))[t]) <= 0.02
