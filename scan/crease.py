@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from accordion.polyline import resample
+
 __all__ = ["CreaseTrace", "extract_crease"]
 
 #: Candidates: signed H above this fraction of its 99.5th percentile.
@@ -49,9 +51,12 @@ MAX_LENGTH_MISMATCH = 0.5
 #: The trace and cross-section scale is the median APSS support, but at least this many
 #: point spacings (at small filter scales the support holds too few points to follow a ridge).
 MIN_SCALE_SPACINGS = 10.0
-#: Crease points further than this many robust deviations (and 2 point spacings) from a
-#: quadratic through their neighbours are dropped.
+#: Refined crease points are this many point spacings apart (at least 0.1 support).
+DENSE_STEP_SPACINGS = 2.0
+#: Crease points further than this many robust deviations (and DESPIKE_MIN_SPACINGS point
+#: spacings) from a quadratic through their neighbours are dropped.
 DESPIKE_Z = 4.0
+DESPIKE_MIN_SPACINGS = 1.0
 
 
 @dataclass(frozen=True)
@@ -202,7 +207,7 @@ def _refine(P_all, tree_all, trace, up_of, rho, spacing):
     return out, bends, rms
 
 
-def _despike(pts, spacing, half=3, passes=2):
+def _despike(pts, spacing, half=5, passes=2):
     """Drop crease points far from a quadratic (in arc length) through their neighbours."""
     for _ in range(passes):
         n = len(pts)
@@ -219,24 +224,24 @@ def _despike(pts, spacing, half=3, passes=2):
             coef = np.linalg.lstsq(A, pts[j], rcond=None)[0]
             res[i] = np.linalg.norm(pts[i] - coef[0])
         mad = 1.4826 * np.median(np.abs(res - np.median(res)))
-        bad = res > max(np.median(res) + DESPIKE_Z * mad, 2.0 * spacing)
+        bad = res > max(np.median(res) + DESPIKE_Z * mad, DESPIKE_MIN_SPACINGS * spacing)
         if not bad.any():
             return pts
         pts = pts[~bad]
     return pts
 
 
-def _extend(P_all, tree_all, pts, up_of, rho, spacing, max_steps):
+def _extend(P_all, tree_all, pts, up_of, rho, spacing, max_steps, step):
     """Continue a refined crease past its ends (boundaries, holes) with cross-sections of
     the raw vertices only; returns the points added before the first and after the last."""
-    step = 0.5 * rho
     added = []
-    for end, prev in ((pts[-1], pts[max(len(pts) - 4, 0)]), (pts[0], pts[min(3, len(pts) - 1)])):
+    back = max(1, int(round(0.5 * rho / step)))
+    for end, prev in ((pts[-1], pts[max(len(pts) - 1 - back, 0)]), (pts[0], pts[min(back, len(pts) - 1)])):
         q, d = end.copy(), _unit(end - prev)
         new = []
         for _ in range(max_steps):
             got = None
-            for k in range(1, int(MAX_GAP / 0.5) + 1):
+            for k in range(1, int(MAX_GAP * rho / step) + 1):
                 g = q + k * step * d
                 apex, bend, _ = _cross_section(P_all, tree_all, g, d, up_of(g), rho, spacing)
                 if apex is not None and bend >= MIN_FOLD_DEG and np.linalg.norm(apex - g) < 0.5 * rho:
@@ -304,6 +309,7 @@ def extract_crease(
     rho = max(float(np.median(np.asarray(support)[valid])), MIN_SCALE_SPACINGS * spacing)
     med_abs = float(np.median(np.abs(H[valid])))
     max_steps = int(4 * (np.ptp(P, axis=0).max() / (0.5 * rho))) + 10
+    step_dense = max(DENSE_STEP_SPACINGS * spacing, 0.1 * rho)
     best = None
     failures = []
     for sign in (1, -1):
@@ -339,6 +345,9 @@ def extract_crease(
             raw.append((-abs(length - expected_length) if expected_length else length, tr))
         raw.sort(key=lambda x: -x[0])
         for _, tr in raw[:N_REFINED]:
+            # refine on a dense resampling of the trace: vertices need several points per face
+            n_dense = max(len(tr), int(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum() / step_dense) + 1)
+            tr = resample(tr, n_dense)
             pts, bends, rms = _refine(P, tree_all, tr, up_of, rho, spacing)
             ok = np.all(np.isfinite(pts), axis=1) & (bends >= MIN_FOLD_DEG)
             if ok.sum() < 3:
@@ -346,7 +355,7 @@ def extract_crease(
                 failures.append(fold)
                 continue
             kept = pts[ok]
-            before, after = _extend(P, tree_all, kept, up_of, rho, spacing, max_steps)
+            before, after = _extend(P, tree_all, kept, up_of, rho, spacing, max_steps, 0.5 * rho)
             full = _despike(np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))]),
                             spacing)
             length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())

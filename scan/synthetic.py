@@ -57,6 +57,32 @@ def _tri(x):
     return 1.0 - 2.0 * np.abs(((x + 1.0) % 2.0) - 1.0)
 
 
+def _polygon_frame(S, R, N, w):
+    """Crease points and flank 'inward' directions for arc-length parameters S along the
+    polygon of N+1 chords of length w inscribed in the circle of radius R (centre (0, 0, -R),
+    plane x = 0, symmetric about y = 0)."""
+    half = math.asin(w / (2 * R))  # half the angle subtended by one chord
+    ang = (np.arange(N + 2) - (N + 1) / 2) * 2 * half
+    Vtx = np.column_stack([np.zeros(N + 2), R * np.sin(ang), R * np.cos(ang) - R])
+    inward_v = np.column_stack([np.zeros(N + 2), -np.sin(ang), -np.cos(ang)])  # bisector normals
+    # ends: the normal of the end segment
+    for k, seg in ((0, 0), (N + 1, N)):
+        mid = 0.5 * (ang[seg] + ang[seg + 1])
+        inward_v[k] = [0.0, -math.sin(mid), -math.cos(mid)]
+    L = (N + 1) * w
+    t = np.clip((np.asarray(S) + L / 2) / w, 0, N + 1 - 1e-12)
+    i = np.floor(t).astype(int)
+    lam = (t - i)[:, None]
+    C = (1 - lam) * Vtx[i] + lam * Vtx[i + 1]
+    Nc = (1 - lam) * inward_v[i] + lam * inward_v[i + 1]
+    sd = np.linspace(-L / 2, L / 2, 4001)
+    td = np.clip((sd + L / 2) / w, 0, N + 1 - 1e-12)
+    idd = np.floor(td).astype(int)
+    ld = (td - idd)[:, None]
+    crease = (1 - ld) * Vtx[idd] + ld * Vtx[idd + 1]
+    return C, Nc, crease, sd
+
+
 def accordion_scan(
     R: float = 60.0,
     N: int = 9,
@@ -72,6 +98,7 @@ def accordion_scan(
     outlier_fraction: float = 0.005,
     outlier_range: tuple[float, float] = (1.0, 5.0),
     pose: bool = True,
+    polygonal: bool = False,
     rng: np.random.Generator | None = None,
 ) -> AccordionScan:
     """Triangle mesh of an idealised folded accordion, as a scanner would return it.
@@ -98,6 +125,12 @@ def accordion_scan(
         Fraction of vertices displaced by a random vector of length in ``outlier_range``.
     pose : bool
         Apply a random rotation and a translation up to 100 mm.
+    polygonal : bool
+        The crease is the polygon of N+1 straight segments of length w whose vertices
+        lie on the circle of radius R (the paper's picture: turning angle
+        2 asin(w / 2R) at each vertex); the flanks are ruled between the transverse
+        directions at the vertices (slightly twisted faces).  ``R`` then is the circle
+        through the vertices; the dense best-fit radius differs by O(dtheta^2).
     rng : numpy.random.Generator
 
     Returns
@@ -112,9 +145,12 @@ def accordion_scan(
     u = np.linspace(-l, l, nu)
     S, U = np.meshgrid(s, u, indexing="ij")
     S, U = S.ravel(), U.ravel()
-    phi = S / R
-    C = np.column_stack([np.zeros_like(S), R * np.sin(phi), R * np.cos(phi) - R])
-    Nc = np.column_stack([np.zeros_like(S), -np.sin(phi), -np.cos(phi)])  # towards the centre
+    if polygonal:
+        C, Nc, crease, s_dense = _polygon_frame(S, R, N, w)
+    else:
+        phi = S / R
+        C = np.column_stack([np.zeros_like(S), R * np.sin(phi), R * np.cos(phi) - R])
+        Nc = np.column_stack([np.zeros_like(S), -np.sin(phi), -np.cos(phi)])  # towards the centre
     a = math.radians(flank_deg)
     ex = np.array([1.0, 0.0, 0.0])
     au = np.abs(U)
@@ -146,8 +182,9 @@ def accordion_scan(
         X[idx] += d * rng.uniform(*outlier_range, size=(k, 1))
         is_out[idx] = True
 
-    t = np.linspace(-L / 2, L / 2, 2001) / R
-    crease = np.column_stack([np.zeros_like(t), R * np.sin(t), R * np.cos(t) - R])
+    if not polygonal:
+        t = np.linspace(-L / 2, L / 2, 2001) / R
+        crease = np.column_stack([np.zeros_like(t), R * np.sin(t), R * np.cos(t) - R])
     towards = np.array([0.0, 0.0, -1.0])
     if pose:
         Q = rotation_matrix(rng.standard_normal(3), rng.uniform(0, 2 * math.pi))

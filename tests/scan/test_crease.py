@@ -44,3 +44,20 @@ def test_smooth_surface_is_refused():
     tr = _extract(S.vertices, S.faces)
     assert not tr
     assert "ridge" in tr.message or "fold" in tr.message
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_polygonal_crease_vertices_and_eq1(seed):
+    """Crease made of N+1 straight faces (vertices on the circle of radius R): the measured
+    turning angles and Eq. 1 against the polygon's own (measured on seeds 0-2: angles within
+    2.3 deg, median 0.3 deg; kappa within 3%)."""
+    A = accordion_scan(polygonal=True, rng=np.random.default_rng(seed))
+    truth = measure_crease(A.crease, N=A.N, w=A.w)
+    tr = _extract(A.vertices, A.faces, expected_length=(A.N + 1) * A.w)
+    assert tr, tr.message
+    m = measure_crease(tr.points, N=A.N, w=A.w, towards=-tr.up)
+    assert abs(m.R / truth.R - 1) < 0.02
+    err = np.degrees(np.abs(m.turning_angles - truth.turning_angles))
+    assert len(err) == A.N and np.median(err) < 1.0 and err.max() < 3.5
+    assert abs(m.kappa_discrete / truth.kappa_discrete - 1) < 0.05
+    assert cKDTree(A.crease).query(tr.points)[0].max() < 0.3
