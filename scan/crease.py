@@ -17,8 +17,9 @@ Two stages:
    intersect plane fits on both sides").  A cross-section whose flanks bend by less than
    ``MIN_FOLD_DEG`` is not a crease and is dropped.
 
-The result is refused (``success=False``) when no ridge, too short a ridge, or too gentle
-a fold is found.
+The result is refused (``success=False``) when no ridge, too short a ridge (or, with the
+pattern known, one whose length is far from (N+1) w), too gentle a fold, or a rough path
+(noise followed instead of a crease) is found.
 """
 
 from __future__ import annotations
@@ -57,6 +58,9 @@ DENSE_STEP_SPACINGS = 2.0
 #: spacings) from a quadratic through their neighbours are dropped.
 DESPIKE_Z = 4.0
 DESPIKE_MIN_SPACINGS = 1.0
+#: A crease whose points lie (median) further than this fraction of the trace scale from a
+#: local quadratic through their neighbours is noise, not a crease.
+MAX_ROUGHNESS = 0.05
 
 
 @dataclass(frozen=True)
@@ -207,22 +211,30 @@ def _refine(P_all, tree_all, trace, up_of, rho, spacing):
     return out, bends, rms
 
 
-def _despike(pts, spacing, half=5, passes=2):
-    """Drop crease points far from a quadratic (in arc length) through their neighbours."""
+def _local_residuals(pts, half=5):
+    """Distance of each point from a quadratic (in arc length) through its 2 * half neighbours."""
+    n = len(pts)
+    if n < 2 * half + 2:
+        return np.zeros(n)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    res = np.zeros(n)
+    for i in range(n):
+        lo, hi = max(0, i - half), min(n, i + half + 1)
+        if hi - lo < 2 * half + 1:  # ends: a one-sided window of the same size
+            lo, hi = (0, 2 * half + 1) if lo == 0 else (n - 2 * half - 1, n)
+        j = np.array([k for k in range(lo, hi) if k != i])
+        A = np.column_stack([np.ones(len(j)), s[j] - s[i], (s[j] - s[i]) ** 2])
+        coef = np.linalg.lstsq(A, pts[j], rcond=None)[0]
+        res[i] = np.linalg.norm(pts[i] - coef[0])
+    return res
+
+
+def _despike(pts, spacing, passes=2):
+    """Drop crease points far from a quadratic through their neighbours."""
     for _ in range(passes):
-        n = len(pts)
-        if n < 2 * half + 2:
+        res = _local_residuals(pts)
+        if not res.any():
             return pts
-        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
-        res = np.zeros(n)
-        for i in range(n):
-            lo, hi = max(0, i - half), min(n, i + half + 1)
-            if hi - lo < 2 * half + 1:  # ends: use a one-sided window of the same size
-                lo, hi = (0, 2 * half + 1) if lo == 0 else (n - 2 * half - 1, n)
-            j = np.array([k for k in range(lo, hi) if k != i])
-            A = np.column_stack([np.ones(len(j)), s[j] - s[i], (s[j] - s[i]) ** 2])
-            coef = np.linalg.lstsq(A, pts[j], rcond=None)[0]
-            res[i] = np.linalg.norm(pts[i] - coef[0])
         mad = 1.4826 * np.median(np.abs(res - np.median(res)))
         bad = res > max(np.median(res) + DESPIKE_Z * mad, DESPIKE_MIN_SPACINGS * spacing)
         if not bad.any():
@@ -379,6 +391,11 @@ def extract_crease(
     if expected_length and abs(length - expected_length) > MAX_LENGTH_MISMATCH * expected_length:
         return CreaseTrace(False, f"the best crease found is {length:.1f} mm long, but (N+1) w = "
                                   f"{expected_length:.1f} mm", trace=tr, fold_deg=fold, sign=sign)
+    rough = float(np.median(_local_residuals(pts)))
+    if rough > MAX_ROUGHNESS * rho:
+        return CreaseTrace(False, f"the crease found is not a smooth curve (points {rough:.2g} mm off "
+                                  f"their local fit, > {MAX_ROUGHNESS:g} x the {rho:.2g} mm scale)",
+                           trace=tr, fold_deg=fold, sign=sign)
     warnings = []
     if ok.mean() < 0.8:
         warnings.append(f"{(~ok).sum()} of {len(ok)} crease cross-sections were dropped (holes, junctions)")
