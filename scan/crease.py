@@ -41,6 +41,10 @@ MIN_PEAK_RATIO = 5.0
 MAX_GAP = 3.0
 #: Smallest bend between the two flanks of a crease cross-section, degrees.
 MIN_FOLD_DEG = 10.0
+#: A flank in a cross-section needs this many points spread over this fraction of the scale
+#: (near holes and the sheet's ends the slab is cut and the apex gets noisy).
+MIN_FLANK_POINTS = 12
+MIN_FLANK_EXTENT = 0.5
 #: Momentum of the trace direction (weight of the previous direction).
 MOMENTUM = 0.7
 #: Seeds tried per sign (raw traces), and how many of the best raw traces are refined.
@@ -169,7 +173,7 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     lines = []
     for side in (1, -1):
         m = side * a > a_in
-        if m.sum() < 6 or np.ptp(a[m]) < 0.3 * rho:
+        if m.sum() < MIN_FLANK_POINTS or np.ptp(a[m]) < MIN_FLANK_EXTENT * rho:
             return None, math.nan, math.nan
         A = np.column_stack([a[m], np.ones(m.sum())])
         y = b[m]
