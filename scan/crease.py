@@ -43,8 +43,8 @@ MAX_GAP = 3.0
 MIN_FOLD_DEG = 10.0
 #: A flank in a cross-section needs this many points spread over this fraction of the scale
 #: (near holes and the sheet's ends the slab is cut and the apex gets noisy).
-MIN_FLANK_POINTS = 12
-MIN_FLANK_EXTENT = 0.5
+MIN_FLANK_POINTS = 10
+MIN_FLANK_EXTENT = 0.4
 #: Momentum of the trace direction (weight of the previous direction).
 MOMENTUM = 0.7
 #: Seeds tried per sign (raw traces), and how many of the best raw traces are refined.
