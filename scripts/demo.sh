@@ -24,4 +24,6 @@ $BIN/compare-accordion sample_data/photo_sim_N7_l80.png \
   --sim sample_data/sim_N7_l80/result.json --out "$OUTDIR/compare" --json > "$OUTDIR/compare.json"
 cp "$OUTDIR/compare/report.html" "$OUTDIR/report.html"
 $BIN/python scripts/demo_report.py "$OUTDIR"
+echo "== analyze-scan on a generated accordion scan (synthetic)" >&2
+$BIN/python scripts/demo_scan.py "$OUTDIR"
 echo "demo reports: $OUTDIR/report.html (comparison), $OUTDIR/report.md (accuracy on the samples)" >&2
