@@ -4,11 +4,11 @@ Each iteration solves H d = -g with SuperLU (``scipy.sparse.linalg.splu``, MMD o
 with diagonal pivoting, see :func:`superlu_solve`; PARDISO would be 2-4x faster per
 research/simulators.md but pulls a several-hundred-MB MKL wheel, and the factorisation is
 not the bottleneck at the sizes we run).
-When d is not a descent direction or H has negative curvature along d (H indefinite, e.g.
-near a saddle or a buckling point) the system is shifted, (H + lambda D) d = -g with D = |diag H| and lambda
-increased tenfold until d descends (Levenberg-Marquardt / Nocedal & Wright, Numerical
-Optimization, 2nd ed., section 3.4, "modified Newton").  The step is accepted by the Armijo
-rule on the energy (Nocedal & Wright Alg. 3.1, c1 = 1e-4, halving).
+When d is not a descent direction (H indefinite, e.g. near a saddle or a buckling point)
+the system is shifted, (H + lambda D) d = -g with D = |diag H| and lambda increased
+tenfold until d descends (Levenberg-Marquardt / Nocedal & Wright, Numerical Optimization,
+2nd ed., section 3.4, "modified Newton").  The step is accepted by the Armijo rule on the
+energy (Nocedal & Wright Alg. 3.1, c1 = 1e-4, halving).
 
 Convergence criterion: ||g||_inf <= gtol (a force, N, on the free DOFs).  Failure is a
 result (``success=False`` with the residual), never an exception.
@@ -125,6 +125,7 @@ def newton(
         ``time.perf_counter()`` value after which the iteration stops (not converged).
     """
     x = np.array(x0, float)
+    last_shift = 0.0
     history = []
     n_shift = 0
     t_solve = t_eval = 0.0
@@ -142,7 +143,8 @@ def newton(
             return NewtonResult(x, False, f"timeout after {it} iterations, |g|_inf = {res:.3g}", it, res, E,
                                 n_shift, history, t_solve, t_eval)
         t0 = time.perf_counter()
-        d, shift = _descent_direction(H, g, solve)
+        d, shift = _descent_direction(H, g, solve, 0.1 * last_shift)
+        last_shift = shift
         t_solve += time.perf_counter() - t0
         n_shift += shift > 0
         if max_step is not None:
@@ -172,11 +174,16 @@ def newton(
                         res, E, n_shift, history, t_solve, t_eval)
 
 
-def _descent_direction(H, g, solve):
-    """Newton direction, shifted until it descends; returns (d, shift)."""
+def _descent_direction(H, g, solve, shift0=0.0):
+    """Newton direction, shifted until it descends; returns (d, shift).
+
+    The first try uses ``shift0`` (a tenth of the previous iteration's shift, as in
+    Levenberg-Marquardt damping updates), so an indefinite region costs one or two
+    factorisations per iteration rather than a fresh search from zero.
+    """
     diag = np.abs(H.diagonal())
     D = sp.diags(np.where(diag > 0, diag, 1.0))
-    shift = 0.0
+    shift = shift0 if shift0 > 1e-6 else 0.0
     gn = float(np.linalg.norm(g))
     for _ in range(MAX_SHIFTS):
         try:
@@ -185,8 +192,9 @@ def _descent_direction(H, g, solve):
             d = None
         if d is not None and np.all(np.isfinite(d)):
             dn = float(np.linalg.norm(d))
-            # descent, and positive curvature along d (else the step heads for a saddle)
-            if dn > 0 and float(g @ d) < -1e-12 * gn * dn and float(d @ (H @ d)) > 0:
+            # a descent direction; negative curvature along it is left to the line search
+            # (requiring d^T H d > 0 as well was measured to stall: shifts grew to 1e5)
+            if dn > 0 and float(g @ d) < -1e-12 * gn * dn:
                 return d, shift
         shift = 1e-6 if shift == 0 else 10.0 * shift
     return -g / (diag.mean() or 1.0), shift
