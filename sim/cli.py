@@ -53,13 +53,49 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _choose_resolution(args) -> tuple[str, str]:
-    if args.h_mm is not None:
-        return "h", f"--h-mm {args.h_mm} given"
-    if args.resolution != "auto":
-        return args.resolution, "requested"
-    return "medium", ("auto: medium, the coarsest mesh that can facet inside faces (coarse has one cell per "
-                      "face); the 1% R-convergence check of auto is not implemented yet")
+# --resolution auto: successive shell meshes (largest element h as a fraction of w, or a
+# named resolution); the coarsest whose R agrees with the next finer one within AUTO_RTOL is
+# kept.  The coarse N5B8-like mesh is not a candidate: it cannot facet and its R is far off
+# (benchmarks/results/sim_speed_accuracy.csv).
+AUTO_LEVELS = (("h=w/1.5", None, 1 / 1.5), ("h=w/2.2", None, 1 / 2.2), ("medium", "medium", None),
+               ("fine", "fine", None))
+AUTO_RTOL = 0.01
+
+
+def _auto(pattern, args, half):
+    """Refine until R converges to AUTO_RTOL; returns (SimResult, label, reason, h_mm)."""
+    import time
+
+    from .observables import measure_R
+    from .simulate import simulate
+
+    t0 = time.perf_counter()
+    chain = []
+    prev = None
+    for label, resolution, h_rel in AUTO_LEVELS:
+        left = None if args.timeout is None else args.timeout - (time.perf_counter() - t0)
+        if left is not None and left <= 0:
+            break
+        h_mm = None if h_rel is None else h_rel * pattern.w
+        res = simulate(pattern, resolution or "medium", h_mm=h_mm, half=half, k=args.k_N, n_steps=args.steps,
+                       max_iter=args.max_iter, timeout=left, seed=args.seed)
+        if not res.success:
+            if prev is None:
+                return res, label, f"auto: {label} did not converge", h_mm
+            break
+        R = measure_R(res)[0].R
+        chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs)")
+        log.info("auto: %s", chain[-1])
+        if prev is not None and abs(R - prev[3]) <= AUTO_RTOL * abs(R):
+            change = 100 * abs(R - prev[3]) / abs(R)
+            why = (f"auto: {prev[1]} is converged: the next finer mesh changes R by {change:.2g}% <= "
+                   f"{100 * AUTO_RTOL:g}% ({'; '.join(chain)})")
+            return prev[0], prev[1], why, prev[2]
+        prev = (res, label, h_mm, R)
+    res, label, h_mm, _ = prev
+    why = (f"auto: R not converged to {100 * AUTO_RTOL:g}% within the meshes tried; reporting the finest "
+           f"({'; '.join(chain)})")
+    return res, label, why, h_mm
 
 
 def _handler(args, out) -> dict:
@@ -73,15 +109,22 @@ def _handler(args, out) -> dict:
     if args.model == "half" and not pattern.symmetric_half:
         raise InputError(f"--model half needs an odd N (got N={pattern.N}); use --model full")
     half = {"auto": None, "half": True, "full": False}[args.model]
-    resolution, reason = _choose_resolution(args)
-    res = simulate(pattern, "medium" if resolution == "h" else resolution, h_mm=args.h_mm, half=half,
-                   k=args.k_N, n_steps=args.steps, max_iter=args.max_iter, timeout=args.timeout,
-                   seed=args.seed)
+    h_mm = args.h_mm
+    if args.h_mm is not None:
+        resolution, reason = "h", f"--h-mm {args.h_mm} given"
+        res = simulate(pattern, "medium", h_mm=h_mm, half=half, k=args.k_N, n_steps=args.steps,
+                       max_iter=args.max_iter, timeout=args.timeout, seed=args.seed)
+    elif args.resolution != "auto":
+        resolution, reason = args.resolution, "requested"
+        res = simulate(pattern, resolution, half=half, k=args.k_N, n_steps=args.steps,
+                       max_iter=args.max_iter, timeout=args.timeout, seed=args.seed)
+    else:
+        res, resolution, reason, h_mm = _auto(pattern, args, half)
     if not res.success:
         raise AnalysisError(f"the solver did not converge ({res.message}, residual {res.residual_norm:.3g} N "
                             f"after {res.newton_iterations} Newton iterations); try --steps 10, a larger "
                             "--max-iter or --timeout, or a coarser --resolution")
-    result = summarize(res, resolution, reason, args.h_mm)
+    result = summarize(res, resolution, reason, h_mm)
     _write_outputs(res, result, out)
     return result
 
