@@ -176,10 +176,20 @@ def mean_curvature(x: np.ndarray, X: np.ndarray, faces: np.ndarray,
     H = -np.sum((L @ x) * vn, axis=1) / (2.0 * np.maximum(area, 1e-300))
     if inside is None:
         inside = np.abs(L @ X).max(axis=1) < 1e-9 * max(np.abs(X).max(), 1.0)
+    import scipy.sparse as sp
+
     bad = ~np.asarray(inside, bool)
-    A = (L != 0).astype(float)
-    num = A @ np.where(bad, 0.0, H)
-    den = A @ (~bad).astype(float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        fill = np.where(den > 0, num / den, np.nan)
-    return np.where(bad, fill, H)
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    A = sp.csr_matrix((np.ones(2 * len(e)), (np.concatenate([e[:, 0], e[:, 1]]),
+                                             np.concatenate([e[:, 1], e[:, 0]]))), shape=(n, n))
+    A.data[:] = 1.0
+    H = np.where(bad, np.nan, H)
+    for _ in range(3):  # crease and boundary vertices take the mean of their valid neighbours
+        known = np.isfinite(H)
+        if known.all():
+            break
+        num = A @ np.where(known, H, 0.0)
+        den = A @ known.astype(float)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            H = np.where(known, H, np.where(den > 0, num / den, np.nan))
+    return H
