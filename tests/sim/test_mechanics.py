@@ -100,3 +100,33 @@ def test_compressed_strip_buckles_at_the_euler_load():
     assert l1 > 0 > l2
     eps_star = 0.5 * eps_c + (1.5 - 0.5) * eps_c * l1 / (l1 - l2)  # lowest eigenvalue ~ linear in load
     assert eps_star == pytest.approx(eps_c, rel=0.03)
+
+
+def test_saddle_is_detected_and_left():
+    """A strip compressed to 3x the Euler strain and kept flat is a saddle: the stability
+    check finds the negative eigenvalue and the solver leaves it for the buckled state,
+    whose amplitude matches the elastica."""
+    from sim.simulate import _escape_saddles, lowest_mode
+
+    L, width, h = 20.0, 4.0, 0.5
+    xs = np.arange(0, L + 1e-9, h)
+    ys = np.arange(0, width + 1e-9, h)
+    mesh = strip(xs, ys)
+    left, right = nodes_at(mesh, 0.0), nodes_at(mesh, L)
+    corner = nodes_at(mesh, 0.0, 0.0)
+    fixed = np.unique(np.concatenate([dofs(left, (0, 2)), dofs(right, (0, 2)), dofs(corner, (1,))]))
+    model = model_of(mesh, fixed)
+    eps = 3 * math.pi**2 * B / (E * T * L**2)
+    x = mesh.vertices * [1 - eps, 1 + NU * eps, 1]  # flat, symmetric: an equilibrium
+    lam, _ = lowest_mode(model, x, (0.0, 0.0))
+    assert lam < 0
+    e_flat = evaluate(model, x, 0, 0, 0).energy
+    x2, res, n = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0, deadline=None)
+    assert n >= 1 and res.success
+    assert evaluate(model, x2, 0, 0, 0).energy < e_flat
+    # post-buckling (small-amplitude elastica): the membrane strain stays at eps_c and the
+    # rest of the shortening, (eps - eps_c) L = (pi A / L)^2 L / 4, is taken by the sine
+    # mode: A = (2 L / pi) sqrt(eps - eps_c).  Measured 1.5% above (nonlinear terms, mesh).
+    eps_c = eps / 3
+    assert np.abs(x2[:, 2]).max() == pytest.approx(2 * L / math.pi * math.sqrt(eps - eps_c), rel=0.05)
+    assert lowest_mode(model, x2, (0.0, 0.0))[0] > -1e-9
