@@ -1,3 +1,12 @@
-"""Bar-and-hinge / discrete-shell simulator of the curved accordion (issue: simulate-accordion)."""
+"""Elastic-shell simulator of the curved accordion (issue 3: ``simulate-accordion``).
 
-__all__: list[str] = []
+Pipeline: :mod:`sim.mesh` -> :mod:`sim.membrane`, :mod:`sim.plate`, :mod:`sim.bending`,
+:mod:`sim.hinge` -> :mod:`sim.assembly` (+ :mod:`sim.boundary`) -> :mod:`sim.newton`,
+:mod:`sim.protocol` -> :mod:`sim.simulate` -> :mod:`sim.observables`, :mod:`sim.regime` ->
+:mod:`sim.export`, :mod:`sim.cli`.  See docs/sim.md.
+"""
+
+from .newton import NewtonResult, newton
+from .simulate import SimResult, make_model, simulate
+
+__all__ = ["simulate", "make_model", "SimResult", "newton", "NewtonResult"]
