@@ -37,16 +37,20 @@ def rigid_constraints(mesh: Mesh, l: float) -> np.ndarray:
     (f,) int ndarray, sorted.
     """
     X = mesh.vertices
-    i0 = int(np.argmin(np.abs(mesh.xs)))
+    used = mesh.in_faces
     il = int(np.argmin(np.abs(mesh.xs - l)))
     if mesh.mirror_y is not None:
         jm = len(mesh.ys) - 1
-        on = np.flatnonzero(np.abs(X[:, 1] - mesh.mirror_y) < 1e-9)
-        fixed = [3 * on + 1, [3 * mesh.corner(i0, jm), 3 * mesh.corner(i0, jm) + 2],
-                 [3 * mesh.corner(il, jm) + 2]]
+        on = np.flatnonzero((np.abs(X[:, 1] - mesh.mirror_y) < 1e-9) & used)
+        a = int(on[np.argmin(np.abs(X[on, 0]))])  # the vertex, or the hole's edge
+        fixed = [3 * on + 1, [3 * a, 3 * a + 2], [3 * mesh.corner(il, jm) + 2]]
     else:
         jc = int(np.argmin(np.abs(mesh.ys - 0.5 * mesh.ys[-1])))
-        j2 = jc + 1 if jc + 1 < len(mesh.ys) else jc - 1
-        a, b, c = mesh.corner(i0, jc), mesh.corner(il, jc), mesh.corner(i0, j2)
+        col = np.flatnonzero((np.abs(X[:, 0]) < 1e-9) & used)
+        col = col[np.argsort(np.abs(X[col, 1] - mesh.ys[jc]))]
+        a, c = int(col[0]), int(col[1])
+        b = mesh.corner(il, int(np.argmin(np.abs(mesh.ys - X[a, 1]))))
         fixed = [[3 * a, 3 * a + 1, 3 * a + 2], [3 * b + 1, 3 * b + 2], [3 * c + 2]]
-    return np.unique(np.concatenate([np.asarray(f, int) for f in fixed]))
+    orphans = np.flatnonzero(~used)  # grid nodes inside holes: no stiffness, keep them still
+    fixed.append((3 * orphans[:, None] + np.arange(3)).ravel())
+    return np.unique(np.concatenate([np.asarray(f, int).ravel() for f in fixed]))

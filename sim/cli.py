@@ -50,6 +50,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--max-iter", type=positive_int, default=500, help="Newton iterations per stage (500)")
     p.add_argument("--timeout", type=positive_float, default=None, help="wall-clock limit of the folding, s")
     p.add_argument("--seed", type=int, default=0, help="seed of the out-of-plane imperfection")
+    p.add_argument("--holes", action="store_true",
+                   help="holes of radius sqrt(2) S0 at the vertices (as in the paper); refines the mesh "
+                   "at the creases to a third of that radius. Without them R depends on that element size.")
     return p
 
 
@@ -78,7 +81,7 @@ def _auto(pattern, args, half):
             break
         h_mm = None if h_rel is None else h_rel * pattern.w
         res = simulate(pattern, resolution or "medium", h_mm=h_mm, half=half, k=args.k_N, n_steps=args.steps,
-                       max_iter=args.max_iter, timeout=left, seed=args.seed)
+                       max_iter=args.max_iter, timeout=left, seed=args.seed, holes=args.holes)
         if not res.success:
             if prev is None:
                 return res, label, f"auto: {label} did not converge", h_mm
@@ -113,11 +116,13 @@ def _handler(args, out) -> dict:
     if args.h_mm is not None:
         resolution, reason = "h", f"--h-mm {args.h_mm} given"
         res = simulate(pattern, "medium", h_mm=h_mm, half=half, k=args.k_N, n_steps=args.steps,
-                       max_iter=args.max_iter, timeout=args.timeout, seed=args.seed)
+                       max_iter=args.max_iter, timeout=args.timeout, seed=args.seed, holes=args.holes)
     elif args.resolution != "auto":
         resolution, reason = args.resolution, "requested"
+        if args.holes and resolution == "coarse":
+            raise InputError("--holes needs a shell mesh: use --resolution medium/fine or --h-mm")
         res = simulate(pattern, resolution, half=half, k=args.k_N, n_steps=args.steps,
-                       max_iter=args.max_iter, timeout=args.timeout, seed=args.seed)
+                       max_iter=args.max_iter, timeout=args.timeout, seed=args.seed, holes=args.holes)
     else:
         res, resolution, reason, h_mm = _auto(pattern, args, half)
     if not res.success:
@@ -125,6 +130,7 @@ def _handler(args, out) -> dict:
                             f"after {res.newton_iterations} Newton iterations); try --steps 10, a larger "
                             "--max-iter or --timeout, or a coarser --resolution")
     result = summarize(res, resolution, reason, h_mm)
+    result["params"]["holes"] = bool(args.holes)
     _write_outputs(res, result, out)
     return result
 

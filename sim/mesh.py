@@ -61,6 +61,9 @@ class Mesh:
         Vertices inside a face: neither on a crease line nor on the boundary.
     cells : str
         'crossed' or 'diagonal' (see :func:`grid_mesh`).
+    used : (n,) bool ndarray or None
+        Nodes that belong to a triangle; None when all do.  Grid nodes inside the holes at
+        the vertices keep their index (so that ``corner`` stays valid) but no triangle.
     """
 
     vertices: np.ndarray
@@ -78,6 +81,12 @@ class Mesh:
     ys: np.ndarray
     inside: np.ndarray
     cells: str = "crossed"
+    used: np.ndarray | None = None
+
+    @property
+    def in_faces(self) -> np.ndarray:
+        """(n,) bool: the node belongs to a triangle (False inside the holes at vertices)."""
+        return np.ones(len(self.vertices), bool) if self.used is None else self.used
 
     @property
     def n_vertices(self) -> int:
@@ -225,7 +234,7 @@ def _classify(vertices: np.ndarray, edges: np.ndarray, pattern: Pattern | None):
 
 
 def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = None,
-               cells: str = "crossed") -> Mesh:
+               cells: str = "crossed", holes: np.ndarray | None = None, hole_radius: float = 0.0) -> Mesh:
     """Mesh of the grid xs x ys with hinges classified by the pattern's creases.
 
     Parameters
@@ -238,8 +247,17 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
         The grid's top edge is a mirror plane (half model): its boundary edges become ghosts.
     cells : {'crossed', 'diagonal'}
         See :func:`grid_mesh`.
+    holes : (k, 2) float ndarray, mm, optional
+        Centres of circular holes: triangles whose centroid is closer than ``hole_radius``
+        are removed.
     """
     vertices, faces = grid_mesh(xs, ys, cells)
+    used = None
+    if holes is not None and len(holes) and hole_radius > 0:
+        cen = vertices[faces].mean(axis=1)[:, :2]
+        d = np.min(np.linalg.norm(cen[:, None, :] - np.asarray(holes)[None, :, :], axis=2), axis=1)
+        faces = faces[d >= hole_radius]
+        used = np.bincount(faces.ravel(), minlength=len(vertices)) > 0
     hinges, boundary = _hinges(faces, len(vertices))
     kind, sign, crease = _classify(vertices, hinges, pattern)
     if mirror_y is not None:
@@ -252,12 +270,14 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
     inside = np.ones(len(vertices), bool)
     inside[boundary[:, :2].ravel()] = False
     inside[hinges[kind != BENDING][:, :2].ravel()] = False
+    if used is not None:
+        inside &= used
     return Mesh(vertices, faces, hinges, kind, sign, crease, ghosts, gk, gs, gc, mirror_y,
-                np.asarray(xs, float), np.asarray(ys, float), inside, cells)
+                np.asarray(xs, float), np.asarray(ys, float), inside, cells, used)
 
 
 def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
-                   half: bool = False, growth: float = 0.3) -> Mesh:
+                   half: bool = False, growth: float = 0.3, holes: bool = False) -> Mesh:
     """Mesh of the accordion sheet (or its half y <= (N+1)/2 w for odd N with ``half``).
 
     Parameters
@@ -269,10 +289,20 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
         Largest element size, mm (h/3 next to the creases).
     half : bool
         Symmetric half model at the middle transverse crease (requires odd N).
+    holes : bool
+        Punch a hole of radius sqrt(2) S0 at every vertex (the paper's supplementary, to
+        avoid the stress concentration there); needs elements smaller than the hole.
     """
     if half and not pattern.symmetric_half:
         raise ValueError("a half model needs an odd N (mirror plane at crease (N+1)/2)")
     sizes = resolution_sizes(pattern, resolution, h_mm)
+    r_hole = math.sqrt(2.0) * pattern.S0
+    if holes:
+        if sizes is None:
+            raise ValueError("holes at the vertices need a shell mesh (medium, fine or h_mm), not coarse")
+        # the hole must be resolved: elements at the creases no larger than a third of its radius
+        # (measured, N=3 l=12 w=10: R = 57.5, 63.4, 68.1, 67.2 mm for h_min = 0.6, 0.3, 0.15, 0.1)
+        sizes = (min(sizes[0], r_hole / 3.0), sizes[1])
     l, w, N = pattern.l, pattern.w, pattern.N
     n_faces_y = (N + 1) // 2 if half else N + 1
     cells = "crossed" if sizes is None else "diagonal"
@@ -287,4 +317,5 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
         ys = np.concatenate([[0.0]] + [i * w + yf[1:] for i in range(n_faces_y)])
         ys[np.arange(0, len(ys), len(yf) - 1)] = w * np.arange(n_faces_y + 1)
     mirror = n_faces_y * w if half else None
-    return build_mesh(xs, ys, pattern, mirror, cells)
+    centres = pattern.vertices() if holes else None
+    return build_mesh(xs, ys, pattern, mirror, cells, centres, r_hole)

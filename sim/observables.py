@@ -63,16 +63,19 @@ def full_sheet(result) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
             np.concatenate([np.arange(n), off]))
 
 
-def central_crease(x: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Equilibrium central-crease nodes (rest x = 0), ordered by rest y; (k, 3) mm."""
-    idx = np.flatnonzero(np.abs(X[:, 0]) < 1e-9)
+def central_crease(x: np.ndarray, X: np.ndarray, used: np.ndarray | None = None) -> np.ndarray:
+    """Equilibrium central-crease nodes (rest x = 0), ordered by rest y; (k, 3) mm.
+
+    ``used`` (bool per node) leaves out grid nodes inside holes."""
+    on = np.abs(X[:, 0]) < 1e-9
+    idx = np.flatnonzero(on if used is None else on & used)
     return x[idx[np.argsort(X[idx, 1])]]
 
 
 def measure_R(result):
     """CreaseMeasurement of the central crease (accordion.measure) and the points used."""
-    x, X, _, _ = full_sheet(result)
-    pts = central_crease(x, X)
+    x, X, _, source = full_sheet(result)
+    pts = central_crease(x, X, result.mesh.in_faces[source])
     l = result.pattern.l
     edges = (np.abs(np.abs(X[:, 0]) - l) < 1e-9)
     towards = x[edges].mean(axis=0) - pts.mean(axis=0)
@@ -132,7 +135,12 @@ def twist_profile(result) -> dict:
     j_lo = int(np.argmin(np.abs(mesh.ys - (m - 1) * p.w)))
     out = {"s_mm": None, "eta_left": None, "eta_right": None}
     i0 = int(np.argmin(np.abs(mesh.xs)))
-    for key, cols in (("eta_right", range(i0, len(mesh.xs))), ("eta_left", range(i0, -1, -1))):
+    used = mesh.in_faces
+    k0 = 0
+    while i0 + k0 + 1 < len(mesh.xs) and not (used[mesh.corner(i0 + k0, j_hi)]
+                                              and used[mesh.corner(i0 + k0, j_lo)]):
+        k0 += 1  # start outside the holes at the vertices
+    for key, cols in (("eta_right", range(i0 + k0, len(mesh.xs))), ("eta_left", range(i0 - k0, -1, -1))):
         cols = list(cols)
         if len(cols) < 2:
             continue

@@ -52,6 +52,9 @@ def plate_stencils(mesh) -> tuple[np.ndarray, np.ndarray]:
     ii, jj = ii.ravel(), jj.ravel()
     c = jj * nx + ii
     keep = mesh.inside[c]
+    if mesh.used is not None:  # stencils reaching into a hole are dropped
+        nb = np.column_stack([c + 1, c - 1, c + nx, c - nx, c + nx + 1, c + nx - 1, c - nx + 1, c - nx - 1])
+        keep &= mesh.used[nb].all(axis=1)
     ii, jj, c = ii[keep], jj[keep], c[keep]
     nodes = np.column_stack([c, c + 1, c - 1, c + nx, c - nx, c + nx + 1, c + nx - 1, c - nx + 1, c - nx - 1])
     hE, hW = xs[ii + 1] - xs[ii], xs[ii] - xs[ii - 1]

@@ -80,7 +80,7 @@ class SimResult:
 
 
 def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
-               half: bool | None = None, k: float | None = None) -> Model:
+               half: bool | None = None, k: float | None = None, holes: bool = False) -> Model:
     """Mesh and model of a pattern.
 
     ``half=None``: the half model for odd N on shell meshes, the full model on the coarse
@@ -90,7 +90,7 @@ def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None 
     """
     if half is None:
         half = pattern.symmetric_half and (resolution != "coarse" or h_mm is not None)
-    mesh = accordion_mesh(pattern, resolution, h_mm, half=half)
+    mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes)
     fixed = rigid_constraints(mesh, pattern.l)
     return build_model(mesh, E=pattern.E, nu=pattern.nu, t=pattern.t, psi0=pattern.psi0, S0=pattern.S0,
                        k=k, fixed=fixed)
@@ -100,7 +100,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              half: bool | None = None, k: float | None = None, n_steps: int = 5,
              max_iter: int = 500, timeout: float | None = None, imperfection: float = 1e-3,
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
-             model: Model | None = None) -> SimResult:
+             model: Model | None = None, holes: bool = False) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -125,10 +125,12 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     seed : int
     check_stability : bool
         Look for negative curvature after each stage (up to ``max_dofs_stability`` DOFs).
+    holes : bool
+        Holes of radius sqrt(2) S0 at the vertices (sim.mesh.accordion_mesh).
     """
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
-    model = model or make_model(pattern, resolution, h_mm, half, k)
+    model = model or make_model(pattern, resolution, h_mm, half, k, holes)
     mesh = model.mesh
     rng = np.random.default_rng(seed)
     x = mesh.vertices.copy()

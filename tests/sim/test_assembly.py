@@ -49,3 +49,31 @@ def test_mesh_follows_every_crease():
     length = np.linalg.norm(X[mesh.hinges[creases, 1]] - X[mesh.hinges[creases, 0]], axis=1).sum()
     total = (p.N + 1) * p.w + p.N * 2 * p.l
     assert length == pytest.approx(total, rel=1e-12)
+
+
+def test_holes_at_vertices():
+    """Holes of radius sqrt(2) S0 (paper, supplementary): no triangle centroid inside,
+    nodes left in the holes are fixed, and the energy still matches finite differences."""
+    from sim.boundary import rigid_constraints
+
+    p = Pattern(N=3, l=4.0, w=3.0)
+    mesh = accordion_mesh(p, h_mm=1.5, holes=True)
+    r = np.sqrt(2) * p.S0
+    cen = mesh.vertices[mesh.faces].mean(axis=1)[:, :2]
+    d = np.min(np.linalg.norm(cen[:, None] - p.vertices()[None], axis=2), axis=1)
+    assert d.min() >= r
+    assert (~mesh.in_faces).sum() >= p.N  # at least the vertex nodes themselves
+    fixed = rigid_constraints(mesh, p.l)
+    orphans = np.flatnonzero(~mesh.in_faces)
+    assert set((3 * orphans).tolist()) <= set(fixed.tolist())
+    model = build_model(mesh, E=p.E, nu=p.nu, t=p.t, fixed=fixed)
+    rng = np.random.default_rng(5)
+    x = mesh.vertices + rng.normal(scale=0.05, size=mesh.vertices.shape)
+    v = rng.normal(size=x.shape)
+    v.ravel()[model.fixed] = 0
+    eps = 1e-6
+    ev = evaluate(model, x, 0.5, 0.5)
+    ep, em = evaluate(model, x + eps * v, 0.5, 0.5), evaluate(model, x - eps * v, 0.5, 0.5)
+    assert (ep.energy - em.energy) / (2 * eps) == pytest.approx(ev.grad @ v.ravel(), rel=1e-6)
+    Hv = ev.hess @ v.ravel()
+    np.testing.assert_allclose((ep.grad - em.grad) / (2 * eps), Hv, atol=1e-6 * np.abs(Hv).max())
