@@ -88,8 +88,11 @@ def fig2_png(rows: list[dict]) -> bytes:
         ax.plot([], [], "s", color=cmap[n], label=f"N = {n}")
     ax.plot([], [], "kx", label="experiment")
     ax.plot([], [], "ko", mfc="none", label="simulation")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
+    if any(_valid(r.get("R_exp_over_l")) or _valid(r.get("R_sim_over_l")) for r in rows):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    else:
+        ax.text(0.5, 0.5, "no experiment could be measured", ha="center", transform=ax.transAxes)
     ax.set_xlabel("l / w")
     ax.set_ylabel("R / l")
     ax.set_title("R/l against l/w (the paper's Fig. 2, from these experiments)", fontsize=9)

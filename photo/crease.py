@@ -36,6 +36,8 @@ MAX_INNER_TURN_DEG = 30.0
 #: The crease is at least this fraction of the silhouette's outline (a thin band:
 #: ~45%; faces 10x longer than the crease: ~5%... we require 8%).
 MIN_CREASE_FRACTION = 0.08
+#: Sharp corners examined on the silhouette (an ideal one has 4).
+MAX_CORNERS = 12
 #: Relative sagitta below which a side counts as straight (an arc of ~8 deg).
 STRAIGHT_SAGITTA = 0.02
 
@@ -159,29 +161,40 @@ def trace_crease(
     # silhouette (band thickness ~ area / half-perimeter), at most 1/150 of the outline.
     band = abs(area) / (0.5 * perim)
     k = int(max(2, min(n // 150, band / (3.0 * step))))
-    idx = _corners(Cs, k)
+    idx = _corners(Cs, k, n_corners=MAX_CORNERS)
     up = np.asarray(up, float) / np.linalg.norm(up)
     warn: list[str] = []
     if len(idx) < 4:
         return CreaseTrace(False, f"the silhouette has {len(idx)} sharp corners, not the 4 of a folded "
                            "accordion seen from the side (ends of the crease and of the free edges)")
-    sides = [np.arange(idx[j], idx[(j + 1) % 4] + (n if j == 3 else 0)) % n for j in range(4)]
-    # Which opposite pair is crease + free edges?  The end edges are single straight
-    # face edges; the crease and the free edges bend (they are arcs of kinks).  So the
-    # more curved pair (relative sagitta) wins; when both pairs are nearly straight
-    # (a flat sheet), the pair lying one above the other along `up` wins.  (Choosing
-    # the longer pair fails when the faces are longer than the crease.)
-    pairs = [(0, 2), (1, 3)]
+    nc = len(idx)
+    sides = [np.arange(idx[j], idx[(j + 1) % nc] + (n if j == nc - 1 else 0)) % n for j in range(nc)]
     hmean = [float(np.mean(Cs[sd] @ up)) for sd in sides]
-    sag = [_relative_sagitta(Cs[sd]) for sd in sides]
-    bend = [sag[a] + sag[b] for a, b in pairs]
-    if max(bend) > 2 * STRAIGHT_SAGITTA:
-        pair = pairs[int(np.argmax(bend))]
+    if nc == 4:
+        # Which opposite pair is crease + free edges?  The end edges are single straight
+        # face edges; the crease and the free edges bend (they are arcs of kinks).  So the
+        # more curved pair (relative sagitta) wins; when both pairs are nearly straight
+        # (a flat sheet), the pair lying one above the other along `up` wins.  (Choosing
+        # the longer pair fails when the faces are longer than the crease.)
+        pairs = [(0, 2), (1, 3)]
+        sag = [_relative_sagitta(Cs[sd]) for sd in sides]
+        bend = [sag[a] + sag[b] for a, b in pairs]
+        if max(bend) > 2 * STRAIGHT_SAGITTA:
+            pair = pairs[int(np.argmax(bend))]
+        else:
+            pair = max(pairs, key=lambda p: abs(hmean[p[0]] - hmean[p[1]]))
+        crease_side = sides[max(pair, key=lambda j: hmean[j])]
     else:
-        pair = max(pairs, key=lambda p: abs(hmean[p[0]] - hmean[p[1]]))
-    height = [hmean[j] for j in pair]
-    crease_side = sides[pair[int(np.argmax(height))]]
-    other = sides[pair[int(np.argmin(height))]]
+        # More sharp corners than an ideal silhouette has (spiky free edges, folded face
+        # corners): the crease is the long, curved side lying highest along `up` (end edges
+        # are straight; with no curved long side, the highest long side).
+        long_ = [j for j, sd in enumerate(sides) if len(sd) >= 0.1 * n]
+        curved = [j for j in long_ if _relative_sagitta(Cs[sides[j]]) >= STRAIGHT_SAGITTA]
+        pool = curved or long_
+        if not pool:
+            return CreaseTrace(False, f"the silhouette has {nc} sharp corners and no long side that could be "
+                               "the crease")
+        crease_side = sides[max(pool, key=lambda j: hmean[j])]
     P = Cs[crease_side]
     if len(P) < MIN_CREASE_FRACTION * n:
         return CreaseTrace(False, f"the side taken for the crease is only {100 * len(P) / n:.0f}% of the "
@@ -203,7 +216,7 @@ def trace_crease(
     Nout = np.column_stack([T[:, 1], -T[:, 0]])
     if np.mean(Nout @ up) < 0:
         Nout = -Nout
-    free_dir = -up if np.mean((Cs[other] - P.mean(axis=0)) @ up) < 0 else up
+    free_dir = -up if float(np.mean(Cs @ up)) < float(np.mean(P @ up)) else up
     # Crease cut by the frame?
     margin = 2.0
     on_border = (P[:, 0] < margin) | (P[:, 1] < margin) | (P[:, 0] > W - 1 - margin) | (P[:, 1] > H - 1 - margin)

@@ -64,16 +64,19 @@ def full_sheet(result) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
             np.concatenate([np.arange(n), off]))
 
 
-def central_crease(x: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Equilibrium central-crease nodes (rest x = 0), ordered by rest y; (k, 3) mm."""
-    idx = np.flatnonzero(np.abs(X[:, 0]) < 1e-9)
+def central_crease(x: np.ndarray, X: np.ndarray, used: np.ndarray | None = None) -> np.ndarray:
+    """Equilibrium central-crease nodes (rest x = 0), ordered by rest y; (k, 3) mm.
+
+    ``used`` (bool per node) leaves out grid nodes inside holes."""
+    on = np.abs(X[:, 0]) < 1e-9
+    idx = np.flatnonzero(on if used is None else on & used)
     return x[idx[np.argsort(X[idx, 1])]]
 
 
 def measure_R(result):
     """CreaseMeasurement of the central crease (accordion.measure) and the points used."""
-    x, X, _, _ = full_sheet(result)
-    pts = central_crease(x, X)
+    x, X, _, source = full_sheet(result)
+    pts = central_crease(x, X, result.mesh.in_faces[source])
     l = result.pattern.l
     edges = (np.abs(np.abs(X[:, 0]) - l) < 1e-9)
     towards = x[edges].mean(axis=0) - pts.mean(axis=0)
@@ -136,7 +139,12 @@ def twist_profile(result) -> dict:
     j_lo = int(np.argmin(np.abs(mesh.ys - (m - 1) * p.w)))
     out = {"s_mm": None, "eta_left": None, "eta_right": None}
     i0 = int(np.argmin(np.abs(mesh.xs)))
-    for key, cols in (("eta_right", range(i0, len(mesh.xs))), ("eta_left", range(i0, -1, -1))):
+    used = mesh.in_faces
+    k0 = 0
+    while i0 + k0 + 1 < len(mesh.xs) and not (used[mesh.corner(i0 + k0, j_hi)]
+                                              and used[mesh.corner(i0 + k0, j_lo)]):
+        k0 += 1  # start outside the holes at the vertices
+    for key, cols in (("eta_right", range(i0 + k0, len(mesh.xs))), ("eta_left", range(i0 - k0, -1, -1))):
         cols = list(cols)
         if len(cols) < 2:
             continue
@@ -180,10 +188,20 @@ def mean_curvature(x: np.ndarray, X: np.ndarray, faces: np.ndarray,
     H = -np.sum((L @ x) * vn, axis=1) / (2.0 * np.maximum(area, 1e-300))
     if inside is None:
         inside = np.abs(L @ X).max(axis=1) < 1e-9 * max(np.abs(X).max(), 1.0)
+    import scipy.sparse as sp
+
     bad = ~np.asarray(inside, bool)
-    A = (L != 0).astype(float)
-    num = A @ np.where(bad, 0.0, H)
-    den = A @ (~bad).astype(float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        fill = np.where(den > 0, num / den, np.nan)
-    return np.where(bad, fill, H)
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    A = sp.csr_matrix((np.ones(2 * len(e)), (np.concatenate([e[:, 0], e[:, 1]]),
+                                             np.concatenate([e[:, 1], e[:, 0]]))), shape=(n, n))
+    A.data[:] = 1.0
+    H = np.where(bad, np.nan, H)
+    for _ in range(3):  # crease and boundary vertices take the mean of their valid neighbours
+        known = np.isfinite(H)
+        if known.all():
+            break
+        num = A @ np.where(known, H, 0.0)
+        den = A @ known.astype(float)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            H = np.where(known, H, np.where(den > 0, num / den, np.nan))
+    return H
