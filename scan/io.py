@@ -22,6 +22,7 @@ __all__ = [
     "vertex_normals",
     "estimate_normals",
     "to_input_order",
+    "winding_inconsistency",
 ]
 
 #: File suffixes read by :func:`load_scan`.
@@ -165,6 +166,33 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         np.add.at(out, F[:, c], fn * ang[:, None])
     ln = np.linalg.norm(out, axis=1)
     return out / np.where(ln > 0, ln, 1)[:, None]
+
+
+def winding_inconsistency(faces: np.ndarray, n: int) -> float:
+    """Fraction of interior edges whose two faces run them in the same direction
+    (0 for a consistently oriented mesh).
+
+    Parameters
+    ----------
+    faces : (m, 3) int ndarray
+    n : int
+        Number of vertices.
+
+    Returns
+    -------
+    float
+    """
+    F = np.asarray(faces, np.int64)
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    directed = E[:, 0] * n + E[:, 1]
+    und = np.sort(E, axis=1)
+    key = und[:, 0] * n + und[:, 1]
+    _, cnt = np.unique(key, return_counts=True)
+    interior = int((cnt == 2).sum())
+    if interior == 0:
+        return 0.0
+    _, dcnt = np.unique(directed, return_counts=True)
+    return float((dcnt > 1).sum()) / interior
 
 
 def _knn(P, k, workers=-1):
@@ -353,6 +381,13 @@ def clean_scan(raw: RawScan, *, outlier_z: float = OUTLIER_Z, outlier_k: int = O
     if F is not None:
         F = local[F[np.all(keep[F], axis=1)]]
         Nrm = vertex_normals(V, F)
+        bad = winding_inconsistency(F, len(V))
+        if bad > 0.001:
+            # fused scans from different tools, or a broken export: vertex normals cancel on
+            # the seams; PCA normals with one propagated orientation (the majority's side)
+            Npca = estimate_normals(V)
+            Nrm = Npca if np.sum(np.einsum("ij,ij->i", Npca, Nrm)) >= 0 else -Npca
+            removed["reoriented_normals"] = int(round(bad * len(F)))
     else:
         Nrm = estimate_normals(V)
     return CleanScan(V, F, Nrm, input_to_clean, n, removed)

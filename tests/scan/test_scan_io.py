@@ -88,3 +88,19 @@ def test_cleaning_keeps_input_order(mesh):
     back = to_input_order(vals, m)
     assert np.isnan(back[n + 5]) and back[n] == back[0]
     np.testing.assert_allclose(c.vertices[m[m >= 0]], V[m >= 0])
+
+
+def test_inconsistent_winding_is_repaired():
+    from scan.io import winding_inconsistency
+    from scan.surfaces import cylinder
+
+    S = cylinder(n=4000)
+    assert winding_inconsistency(S.faces, len(S.vertices)) == 0.0
+    F = S.faces.copy()
+    half = S.vertices[F[:, 0], 2] > 0
+    F[half] = F[half][:, ::-1]  # half of the patch wound the other way
+    assert winding_inconsistency(F, len(S.vertices)) > 0
+    c = clean_scan(RawScan(S.vertices, F))
+    assert c.removed["reoriented_normals"] > 0
+    dots = np.einsum("ij,ij->i", c.normals, S.normals[c.input_to_clean >= 0])
+    assert np.all(dots > 0.9) or np.all(dots < -0.9)
