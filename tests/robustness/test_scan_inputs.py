@@ -76,3 +76,14 @@ def test_scan_bad_flags(tmp_path):
     for flags, case in ((["--filter-scale", "0"], "--filter-scale 0"), (["--support-mm", "-1"], "negative support"),
                         (["--N", "0"], "--N 0")):
         run_cli(scan_main, [p, *flags], [p], category="invalid values", case=f"analyze-scan {case}", expect={2})
+
+
+def test_scan_inf_and_nan_coordinates_mixed(tmp_path):
+    rng = np.random.default_rng(1)
+    V = rng.normal(size=(200, 3))
+    V[::7, 0] = np.inf
+    V[::11, 1] = np.nan
+    p = tmp_path / "mixed.ply"
+    p.write_bytes(_ply_ascii(V))
+    run_cli(scan_main, [p], [p], category="bad input", case="mesh: inf and NaN coordinates among valid points",
+            expect={2, 3})
