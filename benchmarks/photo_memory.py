@@ -9,7 +9,6 @@ Writes benchmarks/results/photo_memory.txt.
 
 from __future__ import annotations
 
-import resource
 import subprocess
 import sys
 import tempfile
@@ -32,10 +31,16 @@ def main():
         cv2.imwrite(str(p), img, [cv2.IMWRITE_PNG_COMPRESSION, 1])
         del img
         t0 = time.perf_counter()
-        res = subprocess.run([sys.executable, "-m", "photo.cli", str(p), "--N", "13", "--w-mm", "14.3", "--json"],
-                             capture_output=True, text=True)
+        # A small wrapper process runs the command, so that the peak RSS read is the
+        # command's own (a child forked from this large process would report this
+        # process's pages at fork time: 2.17 GiB measured that way).
+        wrapper = ("import resource, subprocess, sys; r = subprocess.run(sys.argv[1:], capture_output=True, "
+                   "text=True); sys.stdout.write(r.stdout); "
+                   "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, file=sys.stderr)")
+        res = subprocess.run([sys.executable, "-c", wrapper, sys.executable, "-m", "photo.cli", str(p), "--N", "13",
+                              "--w-mm", "14.3", "--json"], capture_output=True, text=True)
         dt = time.perf_counter() - t0
-    peak_gib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 2**20
+    peak_gib = int(res.stderr.strip().splitlines()[-1]) / 2**20
     import json
 
     r = json.loads(res.stdout)
