@@ -146,17 +146,28 @@ def _batch(args, out) -> dict:
             it["t_mm"]
         row = {"file": it["name"], "N": it["N"], "l_mm": it["l_mm"], "w_mm": it["w_mm"], "t_mm": it["t_mm"],
                "l_over_w": it["l_mm"] / it["w_mm"]}
+        key = _row_key(it, args)
+        cached = _cached_row(out, i, key)
+        if cached is not None:
+            log.info("[%d/%d] %s: already compared (resumed)", i, len(items), it["name"])
+            rows.append(cached)
+            if cached["status"] != "ok":
+                worst = max(worst, int(cached.get("exit_code") or 3))
+            continue
         try:
             r = _single(a, _NoOut())
             row.update({k: r.get(k) for k in ("R_exp_mm", "R_sim_mm", "R_ratio", "regime_exp", "regime_sim")})
             ci = r.get("R_exp_mm_ci95") or [None, None]
             row.update({"status": "ok", "R_exp_lo_mm": ci[0], "R_exp_hi_mm": ci[1], "error": None})
         except (InputError, AnalysisError) as exc:
-            row.update({"status": "failed", "error": str(exc)})
+            row.update({"status": "failed", "error": str(exc), "exit_code": exc.exit_code})
             worst = max(worst, exc.exit_code)
         for src, dst in (("R_exp_mm", "R_exp_over_l"), ("R_sim_mm", "R_sim_over_l")):
             v = row.get(src)
             row[dst] = None if v is None else v / it["l_mm"]
+        row["run_key"] = key
+        if out.root is not None:
+            out.write_json(f"row_{i:04d}.json", row)  # atomic: a killed batch resumes from here
         rows.append(row)
     buf = io.StringIO()
     wr = csv.DictWriter(buf, fieldnames=BATCH_KEYS, extrasaction="ignore")
@@ -185,6 +196,30 @@ def _batch(args, out) -> dict:
 
 class _NoOut:
     root = None
+
+
+def _row_key(item: dict, args) -> str | None:
+    """Fingerprint of one batch row: the experiment file's bytes, its pattern and the options."""
+    import hashlib
+
+    try:
+        h = hashlib.sha256(Path(item["file"]).read_bytes())
+    except OSError:
+        return None
+    h.update(repr(sorted((k, v) for k, v in item.items() if k != "file")).encode())
+    h.update(repr((args.resolution, args.psi0_deg, args.fit_psi0, args.psi0_range, args.similarity,
+                   args.px_per_mm, args.checkerboard)).encode())
+    return h.hexdigest()
+
+
+def _cached_row(out, i: int, key: str | None) -> dict | None:
+    if out.root is None or key is None:
+        return None
+    try:
+        d = json.loads((out.root / f"row_{i:04d}.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return d if isinstance(d, dict) and d.get("run_key") == key else None
 
 
 def _handler(args, out) -> dict:
@@ -257,3 +292,7 @@ def main(argv=None) -> int:
                inputs=lambda a: [a.experiment, *([a.sim] if a.sim else [])])
 
 
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -68,3 +68,34 @@ def test_photo_batch_killed_and_resumed(photo_batch, tmp_path, sig):
     RECORDS.append({"command": "photo.cli", "category": "faults", "case": f"batch of 4 killed by {sig.name} after "
                     f"{len(finished_before)} image(s), rerun", "expected": "0", "exit": res.returncode,
                     "message": f"{resumed} resumed, {len(rows)} rows, none twice", "outcome": "pass"})
+
+
+def test_compare_batch_killed_and_resumed(photo_batch, tmp_path):
+    import shutil
+
+    d, paths = photo_batch
+    for p in paths[:3]:
+        shutil.copy(p, tmp_path / p.name)
+    (tmp_path / "exps.csv").write_text("file,N,l_mm,w_mm\n" + "".join(f"{p.name},9,60,14.3\n" for p in paths[:3]))
+    out = tmp_path / "out"
+    sim = ROOT / "sample_data" / "sim_N7_l80" / "result.json"  # one simulation for every row: fast
+    cmd = [sys.executable, "-m", "compare.cli", str(tmp_path / "exps.csv"), "--batch", "--sim", str(sim),
+           "--out", str(out)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.time()
+    while not (out / "row_0001.json").exists() and time.time() - t0 < 180:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=60)
+    done = len(list(out.glob("row_*.json")))
+    assert done >= 1
+    res = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode in (0, 3), res.stderr[-500:]
+    assert res.stderr.count("already compared (resumed)") >= done
+    with open(out / "batch.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["file"] for r in rows] == [p.name for p in paths[:3]]
+    RECORDS.append({"command": "compare.cli", "category": "faults", "case": f"--batch of 3 killed by SIGKILL after "
+                    f"{done} row(s), rerun", "expected": "0/3", "exit": res.returncode,
+                    "message": f"{done} resumed, {len(rows)} rows, none twice", "outcome": "pass"})
