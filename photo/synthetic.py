@@ -96,6 +96,15 @@ class Scene:
     extra_objects: tuple = field(default_factory=tuple)  # ((X, Y, radius_mm), ...) discs
 
 
+def _board_squares(cols: int, rows: int, sq: float):
+    """Dark squares of a board with cols x rows inner corners: (X, Y) corner arrays, mm,
+    in the board's frame (X right, Y along the rows)."""
+    for i in range(cols + 1):
+        for j in range(rows + 1):
+            if (i + j) % 2 == 0:
+                yield np.array([i, i + 1, i + 1, i]) * sq, np.array([j, j, j + 1, j + 1]) * sq
+
+
 def _draw_polys(canvas: np.ndarray, polys: list[np.ndarray], values: list[float], ss: int,
                 aa: bool = False) -> None:
     # Image coordinates have pixel centres at integers, so image pixel i spans
@@ -197,13 +206,8 @@ def render_side_photo(
                           [X0 + (cols + 1) * sq + border, Y0 - (rows + 1) * sq - border, 0],
                           [X0 - border, Y0 - (rows + 1) * sq - border, 0]])
         _draw_polys(img, [camera.project(frame)], [235.0], ss)
-        polys = []
-        for i in range(cols + 1):
-            for j in range(rows + 1):
-                if (i + j) % 2 == 0:
-                    q = np.array([[X0 + i * sq, Y0 - j * sq, 0], [X0 + (i + 1) * sq, Y0 - j * sq, 0],
-                                  [X0 + (i + 1) * sq, Y0 - (j + 1) * sq, 0], [X0 + i * sq, Y0 - (j + 1) * sq, 0]])
-                    polys.append(camera.project(q))
+        polys = [camera.project(np.column_stack([X0 + X, Y0 - Y, np.zeros(4)]))
+                 for X, Y in _board_squares(cols, rows, sq)]
         _draw_polys(img, polys, [25.0] * len(polys), ss)
         gi, gj = np.meshgrid(np.arange(1, cols + 1), np.arange(1, rows + 1))
         C3 = np.column_stack([X0 + gi.ravel() * sq, Y0 - gj.ravel() * sq, np.zeros(gi.size)])
@@ -434,13 +438,7 @@ def render_checkerboard_view(
     frame = world(np.array([-b, (cols + 1) * square_mm + b, (cols + 1) * square_mm + b, -b]),
                   np.array([-b, -b, (rows + 1) * square_mm + b, (rows + 1) * square_mm + b]))
     _draw_polys(img, [camera.project(frame)], [230.0], ss)
-    polys = []
-    for i in range(cols + 1):
-        for j in range(rows + 1):
-            if (i + j) % 2 == 0:
-                X = np.array([i, i + 1, i + 1, i]) * square_mm
-                Y = np.array([j, j, j + 1, j + 1]) * square_mm
-                polys.append(camera.project(world(X, Y)))
+    polys = [camera.project(world(X, Y)) for X, Y in _board_squares(cols, rows, square_mm)]
     _draw_polys(img, polys, [25.0] * len(polys), ss)
     img = cv2.resize(img, (W, H), interpolation=cv2.INTER_AREA)
     img = cv2.GaussianBlur(img, (0, 0), blur_px)
