@@ -2,8 +2,8 @@
 
     .venv/bin/python sample_data/generate.py
 
-Everything here is SYNTHETIC: made by this script from idealised geometry (and,
-as the simulator and the renderers land, from simulated states), never measured.
+Everything here is SYNTHETIC: made by this script from idealised geometry and
+from states of our own simulator, never measured.
 Each data file has a ``*.truth.json`` beside it with the exact values it was built
 from.
 """
