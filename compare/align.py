@@ -22,7 +22,7 @@ import numpy as np
 from accordion.plane import fit_plane
 from accordion.polyline import arc_length, resample
 
-__all__ = ["Similarity", "umeyama", "align_curves", "CurveAlignment"]
+__all__ = ["Similarity", "umeyama", "align_curves", "CurveAlignment", "align_scan"]
 
 
 @dataclass(frozen=True)
@@ -184,3 +184,83 @@ def align_curves(sim: np.ndarray, exp: np.ndarray, *, n: int = 400, scale: bool 
         # Express the mirror as part of the transform: x -> s R (M x) + t, M = diag(1, -1).
         T = Similarity(T.R @ np.diag([1.0, -1.0]), T.s, T.t)
     return CurveAlignment(T, Y, E, arc_length(E), res, r, rev)
+
+
+def align_scan(
+    sim_vertices: np.ndarray,
+    sim_faces: np.ndarray,
+    sim_crease: np.ndarray,
+    scan_points: np.ndarray,
+    scan_crease: np.ndarray,
+    *,
+    similarity: bool = False,
+    n_samples: int = 60000,
+    seed: int = 0,
+) -> dict:
+    """Register a simulated sheet onto a scan and measure their distance.
+
+    Initialised by matching the central creases (Umeyama on both creases resampled
+    at equal arc length, both directions tried), refined by point-to-plane ICP
+    (open3d) of points sampled on the simulated surface onto the scan; a similarity
+    (scale) is estimated only with ``similarity``.
+
+    Parameters
+    ----------
+    sim_vertices : (n, 3) float ndarray, mm
+    sim_faces : (m, 3) int ndarray
+    sim_crease : (k, 3) float ndarray, mm
+    scan_points : (p, 3) float ndarray, mm
+        Scan vertices (NaN rows are ignored).
+    scan_crease : (q, 3) float ndarray, mm
+    similarity : bool
+    n_samples : int
+        Points sampled on the simulated surface.
+
+    Returns
+    -------
+    dict
+        ``transform`` (4x4, sim -> scan), ``scale``, ``rms_mm``, ``median_mm``,
+        ``p95_mm`` (distances of the scan points to the registered simulated surface,
+        along the normal of its nearest surface sample),
+        ``deviation_mm`` (p,) with NaN for ignored points, ``icp_fitness``.
+    """
+    import open3d as o3d
+    import trimesh
+    from scipy.spatial import cKDTree
+
+    S = resample(np.asarray(sim_crease, float), 200)
+    E = resample(np.asarray(scan_crease, float), 200)
+    best = None
+    for A in (S, S[::-1]):
+        T = umeyama(A, E, scale=similarity)
+        r = float(np.sqrt(np.mean(np.sum((T.apply(A) - E) ** 2, axis=1))))
+        if best is None or r < best[0]:
+            best = (r, T)
+    T0 = best[1]
+    mesh = trimesh.Trimesh(np.asarray(sim_vertices, float), np.asarray(sim_faces, int), process=False)
+    samples, face_idx = trimesh.sample.sample_surface(mesh, n_samples, seed=seed)
+    normals = np.asarray(mesh.face_normals)[face_idx]
+    P = np.asarray(scan_points, float)
+    ok = np.all(np.isfinite(P), axis=1)
+    src = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(T0.apply(samples)))
+    dst = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P[ok]))
+    spacing = float(np.median(cKDTree(P[ok]).query(P[ok][:: max(1, ok.sum() // 5000)], k=2)[0][:, 1]))
+    dst.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=6 * spacing, max_nn=30))
+    est = o3d.pipelines.registration.TransformationEstimationPointToPlane()
+    reg = o3d.pipelines.registration.registration_icp(
+        src, dst, max(10 * spacing, 1.0), np.eye(4), est,
+        o3d.pipelines.registration.ICPConvergenceCriteria(max_iteration=60))
+    M = np.asarray(reg.transformation) @ T0.matrix()
+    moved = samples @ M[:3, :3].T + M[:3, 3]
+    moved_n = normals @ M[:3, :3].T
+    moved_n /= np.maximum(np.linalg.norm(moved_n, axis=1, keepdims=True), 1e-12)
+    # distance to the surface: along the normal of the nearest surface sample (the
+    # sample spacing, ~0.4 mm here, would otherwise set a floor on the distance)
+    _, j = cKDTree(moved).query(P[ok])
+    dev = np.full(len(P), np.nan)
+    dev[ok] = np.abs(np.einsum("ij,ij->i", P[ok] - moved[j], moved_n[j]))
+    d = dev[ok]
+    return {"transform": M.tolist(), "scale": float(np.cbrt(abs(np.linalg.det(M[:3, :3])))),
+            "rms_mm": float(np.sqrt(np.mean(d**2))), "median_mm": float(np.median(d)),
+            "p95_mm": float(np.percentile(d, 95)), "deviation_mm": dev, "icp_fitness": float(reg.fitness),
+            "crease_init_rms_mm": best[0]}

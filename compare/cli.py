@@ -17,6 +17,8 @@ import logging
 import math
 from pathlib import Path
 
+import numpy as np
+
 from accordion.cli import AnalysisError, InputError, add_pattern_args, make_parser, positive_float, run
 from accordion.pattern import Pattern
 
@@ -24,6 +26,7 @@ __all__ = ["main", "load_pattern_metadata"]
 
 log = logging.getLogger("creaselab.compare")
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp"}
+MESH_SUFFIXES = {".ply", ".obj", ".stl"}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -41,6 +44,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--fit-psi0", action="store_true",
                    help="find the rest angle whose simulated R equals the measured one")
     p.add_argument("--psi0-range", default="60,175", metavar="LO,HI", help="search range, deg (60,175)")
+    p.add_argument("--scan-mesh", type=Path, default=None,
+                   help="with an analyze-scan JSON: the scanned mesh, for ICP alignment and the deviation map")
     p.add_argument("--similarity", action="store_true",
                    help="align with a similarity (free scale) instead of a rigid motion")
     p.add_argument("--px-per-mm", type=positive_float, help="scale of a photo given as an image")
@@ -114,7 +119,21 @@ def _experiment(args, pattern: Pattern) -> tuple[str, dict, object]:
         if not res:
             raise AnalysisError(f"{path.name}: {res.message}")
         return "photo", res.to_dict(), (res, grey)
-    raise InputError(f"{path}: unsupported experiment (a photo, or an analyze-* JSON)")
+    if path.suffix.lower() in MESH_SUFFIXES:
+        import contextlib
+
+        from scan.cli import main as scan_main
+
+        buf_out, buf_err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(buf_out), contextlib.redirect_stderr(buf_err):
+            code = scan_main([str(path), "--json", "--N", str(pattern.N), "--w-mm", str(pattern.w),
+                              "--l-mm", str(pattern.l)])
+        d = json.loads(buf_out.getvalue())
+        if code != 0:
+            err = (InputError if code == 2 else AnalysisError)
+            raise err(f"{path.name}: {d.get('error')}")
+        return "scan", d, None
+    raise InputError(f"{path}: unsupported experiment (a photo, a mesh, or an analyze-* JSON)")
 
 
 def _load_sim(path: Path) -> dict:
@@ -256,6 +275,27 @@ def _single(args, out) -> dict:
     result.update(compare_numbers(exp, sim.summary))
     result["alignment_rms_mm"] = None
     result["crease_alignment"] = align_photo(exp, sim.crease, args.similarity) if kind == "photo" else None
+    result["scan_alignment"] = None
+    deviation = None
+    mesh_path = args.scan_mesh if args.scan_mesh is not None else (
+        args.experiment if args.experiment.suffix.lower() in MESH_SUFFIXES else None)
+    if kind == "scan" and mesh_path is not None:
+        if sim.vertices is None:
+            raise InputError("aligning a scan needs the simulated surface: give --sim with a state.ply beside it, "
+                             "or let compare-accordion simulate")
+        from scan.io import ScanFormatError, load_scan
+
+        from .align import align_scan
+
+        try:
+            raw = load_scan(mesh_path)
+        except (ScanFormatError, OSError, ValueError) as exc:
+            raise InputError(f"{mesh_path}: {exc}") from None
+        al = align_scan(sim.vertices, sim.faces, sim.crease, raw.vertices, np.asarray(exp["crease_points"], float),
+                        similarity=args.similarity)
+        deviation = (raw.vertices, al.pop("deviation_mm"))
+        result["scan_alignment"] = al
+        result["alignment_rms_mm"] = al["rms_mm"]
     result["psi0_eff_deg"] = None
     result["psi0_eff_ci95_deg"] = None
     result["psi0_fit"] = None
@@ -282,14 +322,14 @@ def _single(args, out) -> dict:
     if out.root is not None:
         from .figures import write_report
 
-        write_report(out, result, exp, sim, analysis)
+        write_report(out, result, exp, sim, analysis, deviation)
     return result
 
 
 def main(argv=None) -> int:
     """Entry point of ``compare-accordion``."""
     return run(_parser(), _handler, argv,
-               inputs=lambda a: [a.experiment, *([a.sim] if a.sim else [])])
+               inputs=lambda a: [a.experiment, *([a.sim] if a.sim else []), *([a.scan_mesh] if a.scan_mesh else [])])
 
 
 

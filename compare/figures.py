@@ -116,7 +116,26 @@ def _f(v):
     return "null" if v is None else f"{v:.4g}"
 
 
-def write_report(out, result: dict, exp: dict, sim, analysis) -> None:
+def _deviation_map(deviation) -> bytes | None:
+    if deviation is None:
+        return None
+    P, d = deviation
+    ok = np.isfinite(d) & np.all(np.isfinite(P), axis=1)
+    P, d = P[ok], d[ok]
+    if len(P) > 60000:
+        sel = np.random.default_rng(0).choice(len(P), 60000, replace=False)
+        P, d = P[sel], d[sel]
+    fig = figure(figsize=(6.4, 4.8), dpi=110)
+    ax = fig.add_subplot(111, projection="3d")
+    vmax = float(np.percentile(d, 98)) if len(d) else 1.0
+    sc = ax.scatter(P[:, 0], P[:, 1], P[:, 2], c=d, s=0.5, cmap="viridis", vmin=0, vmax=vmax)
+    fig.colorbar(sc, ax=ax, shrink=0.7, label="distance to the simulated surface (mm)")
+    ax.set_title("scan: deviation from the registered simulation", fontsize=9)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def write_report(out, result: dict, exp: dict, sim, analysis, deviation=None) -> None:
     """Write report.html, result.json and the pictures into the --out folder."""
     pics = []
     for caption, data, name in (
@@ -124,6 +143,7 @@ def write_report(out, result: dict, exp: dict, sim, analysis) -> None:
          _photo_overlay(analysis, result) if analysis is not None else None, "overlay.png"),
         ("simulated shape coloured by mean curvature", _sim_shape(sim), "sim_shape.png"),
         ("crease residual after alignment", _alignment_plot(result), "alignment.png"),
+        ("scan deviation map", _deviation_map(deviation), "deviation.png"),
         ("effective rest angle", _psi0_plot(result), "psi0_fit.png"),
     ):
         if data is not None:

@@ -51,3 +51,25 @@ def test_fit_psi0_monotone_model_and_interval():
 def test_fit_psi0_out_of_range_fails():
     fit = fit_psi0(lambda p: 0.01, 0.5)
     assert not fit and "outside" in fit.message
+
+
+def test_align_scan_recovers_a_rigid_motion():
+    """A 'scan' made of points on a simulated-like folded sheet in a random pose, with
+    0.02 mm noise: ICP after the crease initialisation lands at the noise level."""
+    import trimesh
+
+    from accordion.synthetic import ideal_accordion_mesh
+    from compare.align import align_scan
+
+    acc = ideal_accordion_mesh(9, 14.3, 40.0, math.radians(7))
+    mesh = trimesh.Trimesh(acc.vertices, acc.faces, process=False)
+    pts, _ = trimesh.sample.sample_surface(mesh, 40000, seed=3)
+    rng = np.random.default_rng(4)
+    R = rotation_matrix(rng.normal(size=3), 1.3)
+    t = np.array([30.0, -20.0, 5.0])
+    scan = (pts + 0.02 * rng.standard_normal(pts.shape)) @ R.T + t
+    crease = acc.crease.points @ R.T + t
+    out = align_scan(acc.vertices, acc.faces, acc.crease.points, scan, crease)
+    assert out["rms_mm"] < 0.05  # noise 0.02 mm; sampling of the surface adds a little
+    M = np.array(out["transform"])
+    assert np.allclose(M[:3, :3], R, atol=2e-3) and np.allclose(M[:3, 3], t, atol=0.1)

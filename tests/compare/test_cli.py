@@ -3,6 +3,7 @@
 import json
 import math
 import re
+from pathlib import Path
 
 import cv2
 import pytest
@@ -102,3 +103,38 @@ def test_batch_table_fig2_and_path_escape(sim_and_photo, capsys, tmp_path):
     (tmp_path / "bad2.csv").write_text("file,N,l_mm,w_mm\n/etc/passwd,7,80,14.3\n")
     assert main([str(tmp_path / "bad2.csv"), "--batch"]) == 2
     capsys.readouterr()
+
+
+def test_scan_json_with_mesh_alignment_and_deviation_map(tmp_path, capsys):
+    """A point 'scan' of the sample simulation in a random pose (0.02 mm noise), with an
+    analyze-scan-like JSON: ICP aligns the simulation to it within the noise."""
+    import numpy as np
+    import trimesh
+
+    from accordion.measure import measure_crease
+    from accordion.synthetic import rotation_matrix
+    from compare.simulation import load_simulation
+
+    root = Path(__file__).resolve().parents[2] / "sample_data" / "sim_N7_l80"
+    summary = json.loads((root / "result.json").read_text())
+    sim = load_simulation(root / "result.json", summary)
+    pts, _ = trimesh.sample.sample_surface(trimesh.Trimesh(sim.vertices, sim.faces, process=False), 30000, seed=1)
+    rng = np.random.default_rng(2)
+    R = rotation_matrix(rng.normal(size=3), 0.9)
+    t = np.array([5.0, 40.0, -12.0])
+    scan_pts = (pts + 0.02 * rng.standard_normal(pts.shape)) @ R.T + t
+    mesh = tmp_path / "scan.ply"
+    trimesh.PointCloud(scan_pts).export(mesh)
+    crease = sim.crease @ R.T + t
+    m = measure_crease(crease, N=7, w=14.3)
+    exp = {"n_vertices": len(scan_pts), "crease_points": crease.tolist(), "regime": None, **m.to_dict("mm")}
+    ej = tmp_path / "scan.json"
+    ej.write_text(json.dumps(exp, default=float))
+    out = tmp_path / "rep"
+    code = main([str(ej), "--N", "7", "--l-mm", "80", "--w-mm", "14.3", "--sim", str(root / "result.json"),
+                 "--scan-mesh", str(mesh), "--out", str(out), "--json"])
+    o, e = capsys.readouterr()
+    assert code == 0, e
+    r = json.loads(o)
+    assert r["alignment_rms_mm"] < 0.05
+    assert (out / "deviation.png").stat().st_size > 5000
