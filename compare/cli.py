@@ -41,6 +41,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--sim", type=Path, help="a simulate-accordion result.json to compare with")
     p.add_argument("--resolution", choices=["coarse", "medium", "fine"], default="coarse",
                    help="mesh of the simulations run here (coarse)")
+    p.add_argument("--h-mm", type=positive_float, default=None,
+                   help="element size of the simulations run here, mm (overrides --resolution)")
     p.add_argument("--fit-psi0", action="store_true",
                    help="find the rest angle whose simulated R equals the measured one")
     p.add_argument("--psi0-range", default="60,175", metavar="LO,HI", help="search range, deg (60,175)")
@@ -267,7 +269,7 @@ def _single(args, out) -> dict:
     else:
         log.info("simulating N=%d l=%g w=%g psi0=%g (%s)", pattern.N, pattern.l, pattern.w, pattern.psi0_deg,
                  args.resolution)
-        sim = run_simulation(pattern, args.resolution)
+        sim = run_simulation(pattern, args.resolution, h_mm=args.h_mm)
         if sim is None:
             raise AnalysisError("the simulation of the pattern did not converge; try --resolution or --sim")
     result = {"experiment": str(args.experiment), "experiment_kind": kind, "pattern": pattern.to_dict(),
@@ -308,13 +310,13 @@ def _single(args, out) -> dict:
 
         def k_sim(psi):
             log.info("  psi0 = %.3f deg", psi)
-            s = run_simulation(pattern.replace(psi0=math.radians(psi)), args.resolution)
+            s = run_simulation(pattern.replace(psi0=math.radians(psi)), args.resolution, h_mm=args.h_mm)
             return math.nan if s is None else curvature_of(s.summary)
 
         fit = fit_psi0(k_sim, k_exp, tuple(k_ci) if k_ci and None not in k_ci else None, lo_deg=lo, hi_deg=hi)
         result["psi0_fit"] = {"success": fit.success, "message": fit.message,
                               "evaluations": [list(e) for e in fit.evaluations],
-                              "resolution": args.resolution}
+                              "resolution": args.resolution if args.h_mm is None else f"h={args.h_mm:g} mm"}
         if not fit:
             raise AnalysisError(fit.message, result=result)
         result["psi0_eff_deg"] = fit.psi0_deg

@@ -3,8 +3,8 @@
 R_sim(Psi0) rises with Psi0 (the paper's supplementary "effect of the rest angle",
 R -> inf as Psi0 -> 180 deg), so the root of R_sim(Psi0) = R_exp is bracketed on a
 coarse grid and refined by Brent's method; curvature 1/R is used instead of R so
-that the function stays finite near a flat sheet.  The interval of R_exp maps to an
-interval of Psi0 through the same root finding at its two ends.
+that the function stays finite near a flat sheet.  The interval of the measured
+curvature maps to an interval of Psi0 through the local slope dk/dPsi0 at the root.
 
 References
 ----------
@@ -112,10 +112,19 @@ def fit_psi0(
                        evaluations=evals)
     ci = (None, None)
     if curvature_exp_ci95 is not None:
-        ends = [root(c) for c in curvature_exp_ci95]
-        finite_ends = sorted(e for e in ends if e is not None)
-        if len(finite_ends) == 2:
-            ci = (finite_ends[0], finite_ends[1])
-        elif len(finite_ends) == 1:
-            ci = (finite_ends[0], None) if finite_ends[0] < p else (None, finite_ends[0])
+        # Propagate the interval through the local slope dk/dPsi0 at the root (from the
+        # two evaluations nearest it, one on each side when possible): consistent with
+        # the root whatever Brent's tolerance, and no further simulations.
+        pts = sorted((q, v) for q, v in cache.items() if math.isfinite(v))
+        left = [x for x in pts if x[0] < p - 1e-9]
+        right = [x for x in pts if x[0] > p + 1e-9]
+        if left and right:
+            (qa, va), (qb, vb) = left[-1], right[0]
+        else:
+            near = sorted(pts, key=lambda x: abs(x[0] - p))[:2]
+            (qa, va), (qb, vb) = sorted(near)
+        slope = (vb - va) / (qb - qa) if qb != qa else 0.0
+        if slope != 0 and all(c is not None and math.isfinite(c) for c in curvature_exp_ci95):
+            ends = sorted(p + (c - curvature_exp) / slope for c in curvature_exp_ci95)
+            ci = tuple(e if lo_deg <= e <= hi_deg else None for e in ends)
     return Psi0Fit(True, "ok", p, ci, evals)

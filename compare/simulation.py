@@ -45,13 +45,15 @@ def run_simulation(pattern: Pattern, resolution: str = "coarse", **kw) -> SimSha
     from sim.observables import full_sheet, mean_curvature
     from sim.simulate import simulate
 
+    if kw.get("h_mm") is not None and resolution == "coarse":
+        resolution = "medium"  # an element size means a graded shell mesh
     res = simulate(pattern, resolution, **kw)
     if not res.success:
         log.warning("simulation of psi0 = %.2f deg did not converge: %s", pattern.psi0_deg, res.message)
         return None
     x, X, faces, source = full_sheet(res)
     H = mean_curvature(x, X, faces, res.mesh.inside[source])
-    return SimShape(summarize(res, resolution, "compare-accordion"), x, faces, H)
+    return SimShape(summarize(res, resolution, "compare-accordion", kw.get("h_mm")), x, faces, H)
 
 
 def load_simulation(json_path, summary: dict) -> SimShape:

@@ -1,0 +1,48 @@
+"""Closed loop: simulate a pattern at a rest angle the test picks, photograph the state
+with the sample-data renderer, analyse the photo, and let compare-accordion --fit-psi0
+recover that rest angle against simulations of the same pattern.
+
+Mesh: a graded shell with elements w/1.5 (``--h-mm 9.53``), where R(Psi0) is monotone
+(measured for N = 5, l = 30, w = 14.3 mm: 56, 59, 95, 197, 569 mm at 90..170 deg); the
+coarse N5B8-like mesh is path dependent and not monotone, so it cannot be inverted.
+"""
+
+import json
+
+import cv2
+import pytest
+
+from accordion.measure import measure_crease
+from accordion.pattern import Pattern
+from accordion.polyline import densify
+from compare.cli import main
+from compare.simulation import run_simulation
+from photo.synthetic import Scene, SideCamera, render_side_photo, side_pose
+
+H_MM = 14.3 / 1.5
+PSI_TRUE = 120.0
+
+
+def test_fit_psi0_recovers_the_rest_angle_from_a_photo(tmp_path, capsys):
+    pat = Pattern.from_mm_deg(5, 30.0, 14.3, psi0_deg=PSI_TRUE)
+    sim = run_simulation(pat, "medium", h_mm=H_MM)
+    assert sim is not None
+    Rm, t = side_pose(sim.vertices, sim.crease)
+    V, C = sim.vertices @ Rm.T + t, sim.crease @ Rm.T + t
+    lo, hi = V[:, :2].min(axis=0), V[:, :2].max(axis=0)
+    ppm = 0.6 * 1600 / (hi - lo).max()
+    cam = SideCamera(width=1600, height=1200, px_per_mm=ppm, distance_mm=3000.0, center_mm=tuple((lo + hi) / 2))
+    m = measure_crease(C, N=5, w=14.3)
+    img, _ = render_side_photo(V, sim.faces, densify(C, 20), m.to_input_frame(m.vertices_2d), cam, Scene(seed=5))
+    photo = tmp_path / "loop.png"
+    cv2.imwrite(str(photo), img)
+    code = main([str(photo), "--N", "5", "--l-mm", "30", "--w-mm", "14.3", "--px-per-mm", str(ppm),
+                 "--h-mm", str(H_MM), "--fit-psi0", "--psi0-range", "80,175", "--json", "--quiet",
+                 "--out", str(tmp_path / "rep")])
+    o, e = capsys.readouterr()
+    assert code == 0, e
+    r = json.loads(o)
+    assert r["psi0_eff_deg"] == pytest.approx(PSI_TRUE, abs=3.0)
+    lo_ci, hi_ci = r["psi0_eff_ci95_deg"]
+    assert lo_ci <= r["psi0_eff_deg"] <= hi_ci
+    assert (tmp_path / "rep" / "psi0_fit.png").is_file()
