@@ -38,6 +38,7 @@ __all__ = [
     "add_pattern_args",
     "positive_float",
     "positive_int",
+    "run_key",
 ]
 
 EXIT_OK, EXIT_INPUT, EXIT_ANALYSIS = 0, 2, 3
@@ -236,10 +237,38 @@ class OutputDir:
         self._record(name)
         return dest
 
+    def resumable(self, name: str, key: str | None) -> dict | None:
+        """The JSON result ``name`` of an earlier run with the same ``key``, if any.
+
+        Batches write each item's result atomically with a ``run_key``; a rerun into the
+        same folder reuses the items whose key matches (see :func:`run_key`).
+        """
+        if self.root is None or key is None:
+            return None
+        try:
+            d = json.loads((self.root / name).read_text())
+        except (OSError, ValueError):
+            return None
+        return d if isinstance(d, dict) and d.get("run_key") == key else None
+
     @property
     def written(self) -> list[str]:
         """Names written by this run."""
         return list(self._written)
+
+
+def run_key(path, *parts) -> str | None:
+    """Fingerprint of one batch item: SHA-256 of a file's bytes and the repr of
+    ``parts`` (its options); None when the file cannot be read."""
+    import hashlib
+
+    try:
+        h = hashlib.sha256(Path(path).read_bytes())
+    except OSError:
+        return None
+    for part in parts:
+        h.update(repr(part).encode())
+    return h.hexdigest()
 
 
 def _setup_logging(debug: bool, quiet: bool) -> None:

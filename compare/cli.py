@@ -19,7 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
-from accordion.cli import AnalysisError, InputError, add_pattern_args, make_parser, positive_float, run
+from accordion.cli import (
+    AnalysisError,
+    InputError,
+    OutputDir,
+    add_pattern_args,
+    make_parser,
+    positive_float,
+    run,
+    run_key,
+)
 from accordion.pattern import Pattern
 
 __all__ = ["main", "load_pattern_metadata"]
@@ -167,8 +176,10 @@ def _batch(args, out) -> dict:
             it["t_mm"]
         row = {"file": it["name"], "N": it["N"], "l_mm": it["l_mm"], "w_mm": it["w_mm"], "t_mm": it["t_mm"],
                "l_over_w": it["l_mm"] / it["w_mm"]}
-        key = _row_key(it, args)
-        cached = _cached_row(out, i, key)
+        key = run_key(it["file"], sorted((k, v) for k, v in it.items() if k != "file"),
+                      (args.resolution, args.h_mm, args.psi0_deg, args.fit_psi0, args.psi0_range, args.similarity,
+                       args.px_per_mm, args.checkerboard))
+        cached = out.resumable(f"row_{i:04d}.json", key)
         if cached is not None:
             log.info("[%d/%d] %s: already compared (resumed)", i, len(items), it["name"])
             rows.append(cached)
@@ -176,7 +187,7 @@ def _batch(args, out) -> dict:
                 worst = max(worst, int(cached.get("exit_code") or 3))
             continue
         try:
-            r = _single(a, _NoOut())
+            r = _single(a, OutputDir(None))
             row.update({k: r.get(k) for k in ("R_exp_mm", "R_sim_mm", "R_ratio", "regime_exp", "regime_sim")})
             ci = r.get("R_exp_mm_ci95") or [None, None]
             row.update({"status": "ok", "R_exp_lo_mm": ci[0], "R_exp_hi_mm": ci[1], "error": None})
@@ -213,34 +224,6 @@ def _batch(args, out) -> dict:
         raise (InputError if worst == 2 else AnalysisError)(
             f"{summary['n_failed']} of {len(rows)} experiments failed; see batch.csv", result=summary)
     return summary
-
-
-class _NoOut:
-    root = None
-
-
-def _row_key(item: dict, args) -> str | None:
-    """Fingerprint of one batch row: the experiment file's bytes, its pattern and the options."""
-    import hashlib
-
-    try:
-        h = hashlib.sha256(Path(item["file"]).read_bytes())
-    except OSError:
-        return None
-    h.update(repr(sorted((k, v) for k, v in item.items() if k != "file")).encode())
-    h.update(repr((args.resolution, args.psi0_deg, args.fit_psi0, args.psi0_range, args.similarity,
-                   args.px_per_mm, args.checkerboard)).encode())
-    return h.hexdigest()
-
-
-def _cached_row(out, i: int, key: str | None) -> dict | None:
-    if out.root is None or key is None:
-        return None
-    try:
-        d = json.loads((out.root / f"row_{i:04d}.json").read_text())
-    except (OSError, ValueError):
-        return None
-    return d if isinstance(d, dict) and d.get("run_key") == key else None
 
 
 def _handler(args, out) -> dict:

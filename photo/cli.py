@@ -16,6 +16,7 @@ from accordion.cli import (
     make_parser,
     positive_float,
     run,
+    run_key,
 )
 
 __all__ = ["main", "main_calibrate"]
@@ -98,33 +99,6 @@ def _analyze_one(path: Path, opts, cam, out, prefix: str) -> dict:
     return d
 
 
-def _run_key(path: Path, opts, cam) -> str | None:
-    """Fingerprint of one batch item: the image's bytes, the options and the camera."""
-    import hashlib
-
-    try:
-        h = hashlib.sha256(path.read_bytes())
-    except OSError:
-        return None
-    h.update(repr(opts).encode())
-    h.update(repr(None if cam is None else cam.to_dict()).encode())
-    return h.hexdigest()
-
-
-def _finished(out, name: str, key: str | None) -> dict | None:
-    """The result of an earlier run of the same item in the same --out, if any (resume)."""
-    if out.root is None or key is None:
-        return None
-    p = out.root / name
-    try:
-        import json
-
-        d = json.loads(p.read_text())
-    except (OSError, ValueError):
-        return None
-    return d if isinstance(d, dict) and d.get("run_key") == key else None
-
-
 def _raise(p):
     raise OSError(f"could not encode {p}")
 
@@ -153,8 +127,8 @@ def _handler(args, out) -> dict:
     stems = [p.stem for p in args.images]
     for i, path in enumerate(args.images):
         prefix = f"{path.stem}_" if stems.count(path.stem) == 1 else f"{i:03d}_{path.stem}_"
-        key = _run_key(path, opts, cam)
-        done = _finished(out, f"{prefix}result.json", key)
+        key = run_key(path, opts, None if cam is None else cam.to_dict())
+        done = out.resumable(f"{prefix}result.json", key)
         if done is not None:
             log.info("[%d/%d] %s: already analysed (resumed)", i + 1, len(args.images), path)
             d, code = done, int(done.get("exit_code", 0))
