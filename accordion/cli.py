@@ -20,6 +20,8 @@ import argparse
 import json
 import logging
 import os
+import re
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -43,6 +45,10 @@ __all__ = [
 
 EXIT_OK, EXIT_INPUT, EXIT_ANALYSIS = 0, 2, 3
 MANIFEST = ".creaselab-manifest.json"
+# the temporary names of atomic_write_bytes (mkstemp: 8 random characters) and write_with
+_STALE_TMP = re.compile(r"\.(.+)\.[A-Za-z0-9_]{8}\.tmp")
+_STALE_PARTIAL = re.compile(r"\.(.+)\.partial(\.[^.]*)?")
+
 log = logging.getLogger("creaselab")
 
 
@@ -162,10 +168,35 @@ class OutputDir:
             if not os.access(self.root, os.W_OK | os.X_OK):
                 raise InputError(f"--out folder {self.root} is not writable")
             self._owned = set(self._read_manifest())
+            self._sweep_stale()
 
     @staticmethod
     def _key(p) -> str:
         return os.path.realpath(os.fspath(p))
+
+    def _sweep_stale(self) -> None:
+        """Remove temporary files that an earlier run, killed outright (SIGKILL,
+        power loss) before it could clean up, left in this folder.
+
+        Only names of the two forms creaselab itself writes are touched: the
+        ``.NAME.XXXXXXXX.tmp`` of :func:`~accordion.results.atomic_write_bytes` and
+        the ``.STEM.partial.EXT`` of :meth:`write_with`, and only for ``NAME`` in the
+        manifest or the manifest itself.  The finished files beside them are complete
+        (they were renamed into place), so nothing a user had is lost.
+        """
+        owned = self._owned | {MANIFEST}
+        stems = {Path(n).stem for n in owned}
+        for p in self.root.iterdir():
+            m = _STALE_TMP.fullmatch(p.name)
+            stale = (m is not None and m.group(1) in owned) or (
+                (m := _STALE_PARTIAL.fullmatch(p.name)) is not None and m.group(1) in stems
+            )
+            if stale and p.is_file():
+                try:
+                    p.unlink()
+                    logging.getLogger("creaselab").info("removed %s, left by an interrupted run", p.name)
+                except OSError:
+                    pass
 
     def _read_manifest(self) -> list[str]:
         try:
@@ -228,12 +259,14 @@ class OutputDir:
         try:
             writer(tmp)
             os.replace(tmp, dest)
-        except OSError as exc:
+        except BaseException as exc:
             try:
                 tmp.unlink()
             except OSError:
                 pass
-            raise CommandError(f"cannot write {dest}: {exc.strerror or exc}") from None
+            if isinstance(exc, OSError):
+                raise CommandError(f"cannot write {dest}: {exc.strerror or exc}") from None
+            raise
         self._record(name)
         return dest
 
@@ -313,6 +346,7 @@ def run(
     want_json = "--json" in argv
     debug = "--debug" in argv
     t0 = time.perf_counter()
+    previous = _terminate_as_exception()
     try:
         args = parser.parse_args(argv)
         _setup_logging(args.debug, args.quiet)
@@ -333,6 +367,8 @@ def run(
         return _fail(str(exc), exc.exit_code, want_json, exc.result)
     except KeyboardInterrupt:
         return _fail("interrupted", 130, want_json)
+    except _Terminated:
+        return _fail("terminated (SIGTERM); rerun the same command to resume", 128 + signal.SIGTERM, want_json)
     except MemoryError:
         return _fail("out of memory: try a smaller input or a coarser setting", EXIT_ANALYSIS, want_json)
     except Exception as exc:  # noqa: BLE001 - the contract forbids tracebacks
@@ -343,6 +379,39 @@ def run(
             EXIT_ANALYSIS,
             want_json,
         )
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(BaseException):
+    """Raised in the main thread on SIGTERM so that ``finally`` blocks (temporary
+    files, worker pools) run before the process exits."""
+
+
+_MAIN_PID: list[int] = []
+
+
+def _raise_terminated(signum, frame):  # noqa: ARG001 - signal handler signature
+    if _MAIN_PID and os.getpid() != _MAIN_PID[-1]:
+        # a forked worker inherited the handler: die the default way, as before
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return
+    raise _Terminated()
+
+
+def _terminate_as_exception():
+    """Install the SIGTERM handler (main thread only); returns the previous one."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    _MAIN_PID[:] = [os.getpid()]
+    try:
+        return signal.signal(signal.SIGTERM, _raise_terminated)
+    except (ValueError, OSError):
+        return None
 
 
 def _fail(message: str, code: int, want_json: bool, result: dict | None = None) -> int:

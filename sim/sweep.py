@@ -26,7 +26,7 @@ log = logging.getLogger("creaselab.sweep")
 
 #: Every parameter of a run, with its default (interface units: mm, deg, GPa).
 PARAM_DEFAULTS = {"N": None, "l_mm": None, "w_mm": None, "t_mm": 0.1, "E_GPa": 4.0, "nu": 0.4,
-                  "psi0_deg": 90.0, "resolution": "coarse", "holes": False}
+                  "psi0_deg": 90.0, "resolution": "coarse", "holes": False, "h_mm": None}
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -65,6 +65,8 @@ def canonical(params: dict) -> dict:
             out[k] = str(v)
         elif k == "holes":
             out[k] = v if isinstance(v, bool) else str(v).lower() in ("1", "true", "yes")
+        elif k == "h_mm":  # an element size replaces the named resolution (as simulate-accordion --h-mm)
+            out[k] = None if v is None or str(v).lower() in ("", "none") else float(v)
         else:
             out[k] = float(v)
     return out
@@ -132,6 +134,8 @@ def run_one(params: dict, timeout: float | None = None) -> dict:
         return {"key": param_key(p), "params": p, "status": "invalid", "message": str(exc), "result": None,
                 "elapsed_s": 0.0}
     kw = {"timeout": timeout}
+    if p["h_mm"] is not None:
+        kw["h_mm"] = p["h_mm"]
     if p["holes"]:
         kw["holes"] = True
     try:
@@ -142,7 +146,7 @@ def run_one(params: dict, timeout: float | None = None) -> dict:
     if not res.success:
         return {"key": param_key(p), "params": p, "status": "failed", "message": res.message, "result": None,
                 "elapsed_s": time.perf_counter() - t0}
-    summary = summarize(res, p["resolution"], "sweep")
+    summary = summarize(res, p["resolution"] if p["h_mm"] is None else "h_mm", "sweep", p["h_mm"])
     summary.pop("crease_points", None)  # large; the shape can be recomputed from the parameters
     summary.pop("elapsed_s", None)
     return {"key": param_key(p), "params": p, "status": "ok", "message": "converged", "result": summary,

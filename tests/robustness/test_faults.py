@@ -50,15 +50,24 @@ def test_photo_batch_killed_and_resumed(photo_batch, tmp_path, sig):
     while not (out / "p0_result.json").exists() and time.time() - t0 < 120:
         time.sleep(0.05)
     proc.send_signal(sig)
-    proc.wait(timeout=60)
+    rc = proc.wait(timeout=60)
     finished_before = {p.name for p in out.glob("p*_result.json")}
     assert finished_before, "nothing finished before the kill"
+    leftovers = [p.name for p in out.iterdir() if p.name.endswith(".tmp") or ".partial" in p.name]
+    if sig == signal.SIGTERM:
+        # SIGTERM is caught: temporary files are removed and the documented message is printed
+        assert rc in (0, 128 + signal.SIGTERM), rc
+        assert not leftovers, f"temporary files left after SIGTERM: {leftovers}"
+    else:
+        # nothing survives SIGKILL; a temporary file may remain, but only a hidden one
+        assert all(n.startswith(".") for n in leftovers), leftovers
     for p in out.iterdir():
-        assert not p.name.endswith(".tmp"), f"a half-written file was left: {p.name}"
-        if p.suffix == ".json":
-            json.loads(p.read_text())  # every file present is complete
+        if p.suffix == ".json" and not p.name.startswith("."):
+            json.loads(p.read_text())  # every finished file present is complete
     res = subprocess.run(_cmd(paths, out), cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-800:]
+    stale = [p.name for p in out.iterdir() if p.name.endswith(".tmp") or ".partial" in p.name]
+    assert not stale, f"the resumed run left temporary files of the killed one: {stale}"
     resumed = res.stderr.count("already analysed (resumed)")
     assert resumed >= len(finished_before)
     with open(out / "results.csv") as fh:
