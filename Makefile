@@ -7,7 +7,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-$(shell cat pyproject.toml | md5sum | cut -c1-12)
 
-.PHONY: demo test lint bench sysdeps clean robustness-report
+.PHONY: demo test lint bench sysdeps clean robustness-report figures
 
 sysdeps:
 	@bash scripts/sysdeps.sh
@@ -30,6 +30,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/circle_fit.py
+
+# the paper's figures from our simulator (issue 4): resumable, about an hour on 2 cores
+figures: $(STAMP)
+	$(PY) scripts/figures.py all
 
 robustness-report: $(STAMP)
 	$(PY) -m pytest -q tests/robustness

@@ -147,10 +147,12 @@ def newton(
         last_shift = shift
         t_solve += time.perf_counter() - t0
         n_shift += shift > 0
+        capped = 1.0
         if max_step is not None:
             big = np.max(np.abs(d))
             if big > max_step:
-                d *= max_step / big
+                capped = max_step / big
+                d *= capped
         slope = float(g @ d)
         alpha = 1.0
         t0 = time.perf_counter()
@@ -167,7 +169,7 @@ def newton(
         E, g, H = fun(x)
         t_eval += time.perf_counter() - t0
         res = float(np.max(np.abs(g)))
-        history.append({"energy": E, "residual": res, "alpha": alpha, "shift": shift})
+        history.append({"energy": E, "residual": res, "alpha": alpha, "shift": shift, "capped": capped})
         log.debug("  newton %3d  E = %.9g  |g| = %.3e  alpha = %.3g  shift = %.2g",
                   it + 1, E, res, alpha, shift)
     return NewtonResult(x, False, f"not converged in {max_iter} iterations, |g|_inf = {res:.3g}", max_iter,

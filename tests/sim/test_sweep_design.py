@@ -30,6 +30,19 @@ def test_grid_and_keys():
         expand_grid("N=3;l_mm=20;w_mm=10;colour=red")
 
 
+def test_element_size_is_a_parameter_of_its_own():
+    from sim.sweep import canonical, run_one
+
+    base = {"N": 3, "l_mm": 10, "w_mm": 10, "resolution": "medium"}
+    assert canonical({**base, "h_mm": ""})["h_mm"] is None
+    assert canonical({**base, "h_mm": "6.5"})["h_mm"] == 6.5
+    assert param_key({**base, "h_mm": 6.5}) != param_key(base) != param_key({**base, "h_mm": 10})
+    a, b = run_one({**base, "h_mm": 10.0}), run_one({**base, "h_mm": 5.0})
+    assert a["status"] == b["status"] == "ok"
+    assert a["result"]["params"]["h_mm"] == 10.0 and a["result"]["resolution"] == "h_mm"
+    assert b["result"]["n_dofs"] > a["result"]["n_dofs"]  # the element size reached the mesh
+
+
 def test_small_sweep_and_rerun_skips(tmp_path, capsys):
     db = tmp_path / "s.sqlite"
     assert sweep_main(["--grid", GRID, "--db", str(db), "--json", "--quiet"]) == 0

@@ -1,0 +1,413 @@
+"""Regenerate the paper's simulation figures from our own simulator (issue 4).
+
+    python scripts/figures.py runs     # write the run lists docs/figures/runs/*.csv
+    python scripts/figures.py sweep    # sweep-accordion over each list into docs/figures/sweep.sqlite
+    python scripts/figures.py plot     # PNG + CSV per figure, docs/figures/claims.json
+
+``make figures`` does the three.  The sweep is resumable: rerunning it skips every
+record already in the database, so the figures can be extended run by run.
+
+Every run uses the graded shell with largest element h = w / 1.5 (the first level of
+``simulate-accordion --resolution auto``), except the stability-map runs, which vary the
+resolution on purpose.  h scales with w, so a pattern scaled in l and w is meshed
+alike.  How far h = w / 1.5 is from mesh convergence is measured by the stability-map
+runs and stated in docs/reproduction.md.  Nothing here knows the paper's numbers: the
+lines l = 1.5 w and l = 9 w of Fig. 6 are drawn for reference only.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+FIG = ROOT / "docs" / "figures"
+RUNS = FIG / "runs"
+DB = FIG / "sweep.sqlite"
+W = 14.3  # mm, the paper's face width
+H_REL = 1 / 1.5
+TIMEOUT_S = 420
+COLUMNS = ["N", "l_mm", "w_mm", "t_mm", "psi0_deg", "resolution", "h_mm", "holes"]
+
+
+def _run(N, l, w=W, t=0.1, psi0=90.0, resolution="medium", h_rel=H_REL, holes=False) -> dict:
+    h = "" if h_rel is None else round(h_rel * w, 6)
+    return {"N": N, "l_mm": round(l, 4), "w_mm": w, "t_mm": t, "psi0_deg": psi0, "resolution": resolution,
+            "h_mm": h, "holes": holes}
+
+
+L_OVER_W_FIG2 = (1.0, 2.0, 3.0, 4.5, 6.0)
+L_FIG3 = (10.0, 14.3, 20.0, 28.6, 42.9, 64.35, 100.0, 150.0, 200.0)
+W_FIG2 = (7.0, 10.0, 14.3, 20.0, 28.6)
+L_FIG6 = (10.0, 20.0, 40.0, 80.0, 160.0)
+PSI0 = (60.0, 90.0, 120.0, 150.0, 165.0)
+THICK = (0.02, 0.05, 0.1, 0.2)
+STAB_N = (5, 9, 13)
+STAB_LW = (1.0, 3.0, 9.0)
+STAB_RES = (("coarse", None), ("medium", 1 / 1.5), ("medium", 1 / 2.2), ("medium", None))
+
+
+def run_lists() -> dict[str, list[dict]]:
+    """The runs of every figure group (the order of the groups is the order they are swept)."""
+    lists = {
+        "fig2": [_run(N, lw * W) for N in (7, 13, 21, 31) for lw in L_OVER_W_FIG2]
+        + [_run(13, 3.0 * W, w) for w in W_FIG2],
+        "fig3_fig5b": [_run(N, l) for N in (9, 13) for l in L_FIG3],
+        "fig5a": [_run(11, l, 25.0) for l in (25.0, 50.0, 100.0)],
+        "fig6": [_run(13, l, w) for w in (7.0, 25.0) for l in L_FIG6],
+        "psi0": [_run(13, 150.0, psi0=a) for a in PSI0],
+        "thickness": [_run(13, 3.0 * W, t=t) for t in THICK],
+        "holes": [_run(13, l, holes=hl) for l in (14.3, 42.9, 100.0) for hl in (False, True)],
+        "stability": [_run(N, lw * W, resolution=res, h_rel=hr) for N in STAB_N for lw in STAB_LW
+                      for res, hr in STAB_RES],
+    }
+    return lists
+
+
+def write_runs() -> None:
+    RUNS.mkdir(parents=True, exist_ok=True)
+    for name, rows in run_lists().items():
+        with open(RUNS / f"{name}.csv", "w", newline="") as fh:
+            wr = csv.DictWriter(fh, COLUMNS)
+            wr.writeheader()
+            wr.writerows(rows)
+        print(f"{RUNS / name}.csv: {len(rows)} runs")
+
+
+def sweep_command(name: str, workers: int = 2) -> list[str]:
+    return ["sweep-accordion", "--list", f"docs/figures/runs/{name}.csv", "--db", "docs/figures/sweep.sqlite",
+            "--workers", str(workers), "--timeout", str(TIMEOUT_S)]
+
+
+def sweep(names=None, workers: int = 2) -> None:
+    bindir = Path(sys.executable).parent
+    for name in names or run_lists():
+        cmd = sweep_command(name, workers)
+        print("$", " ".join(cmd), flush=True)
+        subprocess.run([str(bindir / cmd[0]), *cmd[1:]], cwd=ROOT, check=False)
+
+
+# ----------------------------------------------------------------------------- plotting
+
+
+def _records():
+    sys.path.insert(0, str(ROOT))
+    from sim.sweep import canonical, open_db, param_key, records
+
+    con = open_db(DB)
+    recs = {r["key"]: r for r in records(con, status=None)}
+    con.close()
+    return recs, canonical, param_key
+
+
+def _lookup(recs, canonical, param_key, row):
+    r = recs.get(param_key(canonical({k: v for k, v in row.items() if v != ""})))
+    return r
+
+
+def _fit_power(x, y):
+    """Least-squares slope of log y on log x with its standard error (None if < 3 points)."""
+    import numpy as np
+
+    x, y = np.log(np.asarray(x, float)), np.log(np.asarray(y, float))
+    if len(x) < 3:
+        return None, None
+    A = np.column_stack([x, np.ones_like(x)])
+    coef, res, *_ = np.linalg.lstsq(A, y, rcond=None)
+    dof = len(x) - 2
+    s2 = float(np.sum((y - A @ coef) ** 2) / dof) if dof > 0 else float("nan")
+    cov = s2 * np.linalg.inv(A.T @ A)
+    return float(coef[0]), float(math.sqrt(cov[0, 0]))
+
+
+def _write_csv(name, rows, cols):
+    with open(FIG / f"{name}.csv", "w", newline="") as fh:
+        wr = csv.DictWriter(fh, cols, extrasaction="ignore")
+        wr.writeheader()
+        for r in rows:
+            wr.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in cols})
+
+
+def _table(group, recs, canonical, param_key):
+    out = []
+    for row in run_lists()[group]:
+        rec = _lookup(recs, canonical, param_key, row)
+        d = dict(row)
+        if rec is None:
+            d["status"] = "missing"
+        else:
+            d["status"] = rec["status"]
+            d["elapsed_s"] = rec["elapsed_s"]
+            d["message"] = rec["message"]
+            res = rec["result"] or {}
+            for k in ("R_mm", "regime", "psi_edge_dev2_deg2", "n_dofs", "newton_iterations", "rms_mm",
+                      "arc_angle_deg", "kappa_discrete_per_mm"):
+                d[k] = res.get(k)
+            ci = res.get("R_ci95_mm")
+            d["R_lo_mm"], d["R_hi_mm"] = (ci if isinstance(ci, list) and len(ci) == 2 else (None, None))
+            ev = res.get("regime_evidence") or {}
+            d["twist_contrast"] = ev.get("twist_contrast")
+            d["edge_out_of_plane"] = max(ev["edge_out_of_plane"]) if ev.get("edge_out_of_plane") else None
+            d["twist"] = res.get("twist")
+        out.append(d)
+    return out
+
+
+BASE_COLS = ["N", "l_mm", "w_mm", "t_mm", "psi0_deg", "resolution", "h_mm", "holes", "status", "R_mm",
+             "R_lo_mm", "R_hi_mm", "regime", "twist_contrast", "edge_out_of_plane", "psi_edge_dev2_deg2",
+             "n_dofs", "newton_iterations", "elapsed_s", "message"]
+REGIME_STYLE = {"I": ("o", "tab:blue"), "II": ("s", "tab:orange"), "III": ("^", "tab:red"), None: ("x", "0.4")}
+
+
+def plot() -> dict:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    recs, canonical, param_key = _records()
+    claims = {}
+
+    def ok(rows):
+        return [r for r in rows if r["status"] == "ok" and r.get("R_mm")]
+
+    # Fig. 2: R/l against l/w, fitted exponents
+    rows = _table("fig2", recs, canonical, param_key)
+    _write_csv("fig2", rows, BASE_COLS)
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4.2))
+    exps_l = {}
+    for N in (7, 13, 21, 31):
+        rs = [r for r in ok(rows) if r["N"] == N and r["w_mm"] == W]
+        if not rs:
+            continue
+        lw = np.array([r["l_mm"] / r["w_mm"] for r in rs])
+        Rl = np.array([r["R_mm"] / r["l_mm"] for r in rs])
+        ax[0].loglog(lw, Rl, "o-", label=f"N = {N}")
+        b, sb = _fit_power([r["l_mm"] for r in rs], [r["R_mm"] for r in rs])
+        exps_l[N] = (b, sb)
+    x = np.array([1.0, 6.0])
+    ax[0].loglog(x, 3.0 * x ** (-2 / 3), "k--", lw=0.8, label="slope -2/3 (R ~ w^2/3 l^1/3)")
+    ax[0].set_xlabel("l / w")
+    ax[0].set_ylabel("R / l")
+    ax[0].legend(fontsize=8)
+    ax[0].set_title("Fig. 2: R / l against l / w (w = 14.3 mm)")
+    rs = [r for r in ok(rows) if r["N"] == 13 and abs(r["l_mm"] - 3 * W) < 1e-6]
+    a, sa = _fit_power([r["w_mm"] for r in rs], [r["R_mm"] for r in rs])
+    if rs:
+        ax[1].loglog([r["w_mm"] for r in rs], [r["R_mm"] for r in rs], "o-", color="tab:green",
+                     label=f"N = 13, l = {3 * W:g} mm: slope {a:.2f} +/- {sa:.2f}" if a is not None else "N = 13")
+    ax[1].set_xlabel("w (mm)")
+    ax[1].set_ylabel("R (mm)")
+    ax[1].legend(fontsize=8)
+    ax[1].set_title("R against w at fixed l")
+    fig.tight_layout()
+    fig.savefig(FIG / "fig2.png", dpi=120)
+    plt.close(fig)
+    claims["exponent_l"] = {str(N): {"value": b, "se": sb} for N, (b, sb) in exps_l.items()}
+    claims["exponent_w"] = {"value": a, "se": sa, "N": 13, "l_mm": 3 * W}
+
+    # Fig. 3 and 5b: R and (Psi_edge - Psi0)^2 against l
+    rows = _table("fig3_fig5b", recs, canonical, param_key)
+    _write_csv("fig3_fig5b", rows, BASE_COLS)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for N, ls in ((9, "-"), (13, "--")):
+        rs = [r for r in ok(rows) if r["N"] == N]
+        ax.plot([r["l_mm"] for r in rs], [r["R_mm"] for r in rs], ls, color="0.5", lw=0.8)
+        for r in rs:
+            m, c = REGIME_STYLE.get(r["regime"], REGIME_STYLE[None])
+            ax.plot(r["l_mm"], r["R_mm"], m, color=c, ms=7 if N == 13 else 5)
+    for reg, (m, c) in REGIME_STYLE.items():
+        ax.plot([], [], m, color=c, label=f"regime {reg}" if reg else "regime undecided")
+    ax.plot([], [], "-", color="0.5", label="N = 9 (small), N = 13 (large, dashed)")
+    ax.set_xlabel("l (mm)")
+    ax.set_ylabel("R (mm)")
+    ax.set_title("Fig. 3: R against l, w = 14.3 mm")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(FIG / "fig3.png", dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    rs = [r for r in ok(rows) if r["N"] == 13 and r.get("psi_edge_dev2_deg2") is not None]
+    ax.plot([r["l_mm"] for r in rs], [r["psi_edge_dev2_deg2"] for r in rs], "o-")
+    ax.set_xlabel("l (mm)")
+    ax.set_ylabel("mean (Psi_edge - Psi0)^2 (deg^2)")
+    ax.set_title("Fig. 5b: N = 13, w = 14.3 mm")
+    fig.tight_layout()
+    fig.savefig(FIG / "fig5b.png", dpi=120)
+    plt.close(fig)
+    claims["regimes_fig3"] = {str(N): [(r["l_mm"], r["regime"]) for r in ok(rows) if r["N"] == N] for N in (9, 13)}
+    rs13 = ok([r for r in rows if r["N"] == 13])
+    claims["regime_transitions_N13"] = _transitions(rs13)
+
+    # Fig. 5a: twist eta(s)
+    rows = _table("fig5a", recs, canonical, param_key)
+    _write_csv("fig5a", rows, BASE_COLS)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    curves = []
+    for r in ok(rows):
+        tw = r.get("twist") or {}
+        if tw.get("s_mm") and tw.get("eta_right"):
+            eta = 0.5 * (np.asarray(tw["eta_right"]) + np.asarray(tw["eta_left"]))
+            ax.plot(np.asarray(tw["s_mm"]) / r["w_mm"], eta, label=f"l = {r['l_mm']:g} mm")
+            curves.extend({"l_mm": r["l_mm"], "s_mm": s, "eta": e} for s, e in zip(tw["s_mm"], eta, strict=True))
+    with open(FIG / "fig5a_eta.csv", "w", newline="") as fh:
+        wr = csv.DictWriter(fh, ["l_mm", "s_mm", "eta"])
+        wr.writeheader()
+        wr.writerows(curves)
+    ax.set_xlabel("s / w")
+    ax.set_ylabel("eta (rad / mm)")
+    ax.set_title("Fig. 5a: twist along the face, N = 11, w = 25 mm")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(FIG / "fig5a.png", dpi=120)
+    plt.close(fig)
+
+    # Fig. 6: phase diagram in the l-w plane
+    rows = _table("fig6", recs, canonical, param_key)
+    extra = [r for r in _table("fig3_fig5b", recs, canonical, param_key) if r["N"] == 13]
+    _write_csv("fig6", rows + extra, BASE_COLS)
+    fig, ax = plt.subplots(figsize=(6, 4.6))
+    for r in rows + extra:
+        if r["status"] != "ok":
+            ax.plot(r["w_mm"], r["l_mm"], "k.", ms=4)
+            continue
+        m, c = REGIME_STYLE.get(r["regime"], REGIME_STYLE[None])
+        ax.plot(r["w_mm"], r["l_mm"], m, color=c, ms=8)
+    w = np.linspace(5, 30, 10)
+    ax.plot(w, 1.5 * w, "k--", lw=0.8, label="l = 1.5 w (paper, reference only)")
+    ax.plot(w, 9 * w, "k:", lw=0.8, label="l = 9 w (paper, reference only)")
+    for reg, (m, c) in REGIME_STYLE.items():
+        ax.plot([], [], m, color=c, label=f"ours: regime {reg}" if reg else "ours: undecided")
+    ax.plot([], [], "k.", label="not converged")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("w (mm)")
+    ax.set_ylabel("l (mm)")
+    ax.set_title("Fig. 6: phase diagram, N = 13")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(FIG / "fig6.png", dpi=120)
+    plt.close(fig)
+    claims["regime_transitions_by_w"] = {str(w): _transitions([r for r in ok(rows + extra) if r["w_mm"] == w])
+                                         for w in (7.0, 14.3, 25.0)}
+
+    # supplementary: Psi0, thickness, holes
+    for group, key, xlabel in (("psi0", "psi0_deg", "Psi0 (deg)"), ("thickness", "t_mm", "t (mm)")):
+        rows = _table(group, recs, canonical, param_key)
+        _write_csv(group, rows, BASE_COLS)
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        rs = ok(rows)
+        ax.plot([r[key] for r in rs], [r["R_mm"] for r in rs], "o-")
+        if group == "thickness":
+            ax.set_xscale("log")
+        else:
+            ax.set_yscale("log")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("R (mm)")
+        ax.set_title(f"R against {xlabel.split()[0]}: N = 13, l = {rows[0]['l_mm']:g} mm, w = 14.3 mm")
+        fig.tight_layout()
+        fig.savefig(FIG / f"{group}.png", dpi=120)
+        plt.close(fig)
+        claims[group] = [(r[key], r["R_mm"]) for r in rs]
+    rows = _table("holes", recs, canonical, param_key)
+    _write_csv("holes", rows, BASE_COLS)
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for hl, m in ((False, "o-"), (True, "s--")):
+        rs = [r for r in ok(rows) if r["holes"] == hl]
+        ax.plot([r["l_mm"] for r in rs], [r["R_mm"] for r in rs], m, label="holes" if hl else "no holes")
+    ax.set_xlabel("l (mm)")
+    ax.set_ylabel("R (mm)")
+    ax.set_title("Holes of radius sqrt(2) S0 at the vertices, N = 13")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(FIG / "holes.png", dpi=120)
+    plt.close(fig)
+    claims["holes"] = [(r["l_mm"], r["holes"], r["R_mm"]) for r in ok(rows)]
+
+    claims["stability"] = _stability(recs, canonical, param_key, plt, np)
+    (FIG / "claims.json").write_text(json.dumps(claims, indent=1) + "\n")
+    return claims
+
+
+def _transitions(rows):
+    """First l of each regime along l (sorted), from the records."""
+    first = {}
+    for r in sorted(rows, key=lambda r: r["l_mm"]):
+        if r["regime"] and r["regime"] not in first:
+            first[r["regime"]] = r["l_mm"] / r["w_mm"]
+    return first
+
+
+def _stability(recs, canonical, param_key, plt, np):
+    rows = _table("stability", recs, canonical, param_key)
+    for r in rows:
+        r["level"] = "coarse" if r["resolution"] == "coarse" else (
+            "medium" if r["h_mm"] == "" else f"h=w/{W / float(r['h_mm']) * (r['w_mm'] / W):.1f}")
+    _write_csv("stability", rows, BASE_COLS + ["level"])
+    levels = ["coarse", "h=w/1.5", "h=w/2.2", "medium"]
+    cases = [(N, lw) for N in STAB_N for lw in STAB_LW]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.4))
+    auto_choice = {}
+    for j, (N, lw) in enumerate(cases):
+        Rs = {}
+        for i, lev in enumerate(levels):
+            r = next((r for r in rows if r["N"] == N and abs(r["l_mm"] - lw * W) < 1e-6 and r["level"] == lev),
+                     None)
+            if r is None:
+                continue
+            if r["status"] == "ok":
+                it = r["newton_iterations"] or 0
+                ax[0].scatter(j, i, s=30 + it / 4, c="tab:green", alpha=0.7)
+                ax[0].annotate(f"{it}", (j, i), fontsize=6, ha="center", va="center")
+                Rs[lev] = r["R_mm"]
+            else:
+                ax[0].scatter(j, i, marker="x", c="tab:red", s=60)
+                ax[0].annotate((r.get("message") or r["status"])[:12], (j, i - 0.3), fontsize=5, ha="center")
+        # --resolution auto: the coarsest shell level whose R agrees with the next finer within 1%
+        chosen = None
+        chain = [lev for lev in levels[1:] if lev in Rs]
+        for a_, b_ in zip(chain, chain[1:], strict=False):
+            if abs(Rs[a_] - Rs[b_]) <= 0.01 * abs(Rs[b_]):
+                chosen = a_
+                break
+        auto_choice[f"N={N} l/w={lw:g}"] = {"R_mm": Rs, "auto_converged_at": chosen}
+        if chosen:
+            ax[0].scatter(j, levels.index(chosen), s=260, facecolors="none", edgecolors="k")
+        if "medium" in Rs:
+            ax[1].plot([levels.index(k) for k in Rs], [Rs[k] / Rs["medium"] for k in Rs], "o-",
+                       label=f"N={N}, l/w={lw:g}")
+    ax[0].set_yticks(range(len(levels)), levels)
+    ax[0].set_xticks(range(len(cases)), [f"N={N}\nl/w={lw:g}" for N, lw in cases], fontsize=7)
+    ax[0].set_title("Newton iterations (green, number), failures (red x);\n"
+                    "circle: --resolution auto converged (1%) there", fontsize=9)
+    ax[1].axhspan(0.99, 1.01, color="0.9")
+    ax[1].set_xticks(range(len(levels)), levels)
+    ax[1].set_ylabel("R / R(medium)")
+    ax[1].set_title("R against resolution", fontsize=9)
+    ax[1].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(FIG / "stability.png", dpi=120)
+    plt.close(fig)
+    return auto_choice
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    what = argv[0] if argv else "all"
+    if what in ("runs", "all"):
+        write_runs()
+    if what in ("sweep", "all"):
+        sweep(argv[1:] or None)
+    if what in ("plot", "all"):
+        claims = plot()
+        print(json.dumps({k: v for k, v in claims.items() if k != "stability"}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
