@@ -50,6 +50,34 @@ def _stats(H, trusted):
     return float(np.median(H[use])), float(np.percentile(np.abs(H[use]), 95))
 
 
+def _check_arc(d: dict, crease, w_mm) -> None:
+    """Refuse a crease that is not an arc of the fitted circle (exit 3).
+
+    The central crease of an accordion is N+1 straight pieces of length w on a circle, so
+    it deviates from the fitted circle by at most the sagitta of one piece, w^2 / (8 R),
+    plus the scatter of the crease points themselves (``crease_fit_rms_mm``).  A ridge
+    that turns onto a transverse crease or a facet edge, or a buckled crease, deviates by
+    far more; its R would be a wrong number, so none is printed.  Without w, one
+    hundredth of the crease length stands in for the sagitta.
+    """
+    rms, R = d.get("fit_rms_mm"), d.get("R_mm")
+    if rms is None or not np.isfinite(rms):
+        return
+    pts = np.asarray(crease.points, float)
+    length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    if w_mm is not None and R is not None and np.isfinite(R) and abs(R) > w_mm / 2:
+        sag = abs(R) - np.sqrt(R * R - w_mm * w_mm / 4)
+    else:
+        sag = 0.01 * length
+    allowed = 3.0 * float(crease.rms_mm if np.isfinite(crease.rms_mm) else 0.0) + sag
+    if rms > allowed:
+        raise AnalysisError(
+            f"the crease found is not an arc: it deviates from its circle by {rms:.2g} mm rms, more than "
+            f"{allowed:.2g} mm (one segment's sagitta plus 3x the point scatter); a transverse crease or a "
+            "facet ridge was probably followed, or the sheet is buckled"
+        )
+
+
 def _handler(args, out) -> dict:
     from .apss import apss_curvature
     from .io import ScanFormatError, clean_scan, load_scan, to_input_order
@@ -151,6 +179,7 @@ def _handler(args, out) -> dict:
             raise AnalysisError(f"the crease could not be measured: {m.message}")
         warnings.extend(m.warnings)
         d = m.to_dict("mm")
+        _check_arc(d, crease, args.w_mm)
         d["n_crease_vertices"] = d.pop("n_vertices")
         result.update(d)
         result["plane_normal"] = m.plane.normal

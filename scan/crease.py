@@ -45,6 +45,8 @@ MIN_FOLD_DEG = 10.0
 #: (near holes and the sheet's ends the slab is cut and the apex gets noisy).
 MIN_FLANK_POINTS = 10
 MIN_FLANK_EXTENT = 0.4
+#: Gaussian width (in supports) of the weight across the predicted path of the trace.
+ACROSS_WIDTH = 0.5
 #: Momentum of the trace direction (weight of the previous direction).
 MOMENTUM = 0.7
 #: Seeds tried per sign (raw traces), and how many of the best raw traces are refined.
@@ -137,7 +139,12 @@ def _trace_from(seed, C, W, tree, rho, max_steps):
                     along = (Xi - g) @ dd
                     sel = np.abs(along) < 0.5 * step
                     if sel.sum() >= 3:
-                        wi = W[ii][sel]
+                        # candidates far across the predicted path (a side crease meeting this
+                        # one at a junction) must not pull the centroid off the ridge
+                        across = np.linalg.norm((Xi[sel] - g) - np.outer(along[sel], dd), axis=1)
+                        wi = W[ii][sel] * np.exp(-((across / (ACROSS_WIDTH * rho)) ** 2))
+                        if wi.sum() <= 0:
+                            continue
                         qn = (wi[:, None] * Xi[sel]).sum(0) / wi.sum()
                         found = True
                         break
@@ -154,6 +161,66 @@ def _trace_from(seed, C, W, tree, rho, max_steps):
         halves.append(pts)
     fwd, bwd = halves
     out = np.array(bwd[::-1] + [p] + fwd)
+    return out
+
+
+def _end_tangent(tr, at_end: bool, n: int = 3):
+    """Unit direction of a polyline leaving its last (or first) point."""
+    seg = tr[-n:] if at_end else tr[:n][::-1]
+    return _unit(seg[-1] - seg[0])
+
+
+def _stitch(traces, rho, max_gap_supports: float = 2.0 * MAX_GAP, max_turn_deg: float = 25.0):
+    """Join raw traces that continue one another across junctions and holes.
+
+    Where transverse creases are as sharp as the central one (real accordions, simulated
+    states), the curvature at every vertex is a cross and a trace stops there; the central
+    crease then comes back as pieces about w long.  Starting from each of the longest
+    traces, a chain is extended at either end by the points of any other trace that lie
+    ahead of that end (within ``max_gap_supports`` supports, at most ``rho`` off the line
+    ahead), provided that trace runs the same way there (turn below ``max_turn_deg``).
+    Returns the chains that grew (ordered polylines).
+    """
+    traces = [np.asarray(t, float) for t in traces if t is not None and len(t) >= 3]
+    if len(traces) < 2:
+        return []
+    cos_max = math.cos(math.radians(max_turn_deg))
+    order = sorted(range(len(traces)), key=lambda i: -len(traces[i]))
+    out = []
+    for start in order[: min(6, len(order))]:
+        chain = traces[start].copy()
+        used = {start}
+        grown = False
+        for _ in range(4 * len(traces)):
+            best = None
+            for at_end in (True, False):
+                e = chain[-1] if at_end else chain[0]
+                d = _end_tangent(chain, at_end)
+                for j, t in enumerate(traces):
+                    if j in used:
+                        continue
+                    rel = t - e
+                    ahead = rel @ d
+                    lateral = np.linalg.norm(rel - np.outer(ahead, d), axis=1)
+                    sel = (ahead > 0) & (lateral < rho)
+                    if sel.sum() < 3 or np.ptp(ahead[sel]) < rho:  # a crossing trace grazes the line
+                        continue
+                    gap = float(ahead[sel].min())
+                    if gap > max_gap_supports * rho:
+                        continue
+                    pts = t[sel][np.argsort(ahead[sel])]
+                    if abs(_unit(pts[-1] - pts[0]) @ d) < cos_max:
+                        continue
+                    if best is None or gap < best[0]:
+                        best = (gap, j, at_end, pts)
+            if best is None:
+                break
+            _, j, at_end, pts = best
+            used.add(j)
+            chain = np.vstack([chain, pts]) if at_end else np.vstack([pts[::-1], chain])
+            grown = True
+        if grown:
+            out.append(chain)
     return out
 
 
@@ -357,6 +424,9 @@ def extract_crease(
             tr = _trace_from(C[j], C, W, tree, rho, max_steps)
             if tr is None or len(tr) < 3:
                 continue
+            length = float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())
+            raw.append((-abs(length - expected_length) if expected_length else length, tr))
+        for tr in _stitch([t for _, t in raw], rho):
             length = float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())
             raw.append((-abs(length - expected_length) if expected_length else length, tr))
         raw.sort(key=lambda x: -x[0])

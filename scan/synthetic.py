@@ -1,4 +1,5 @@
-"""Generated accordion scans with known ground truth (idealised geometry).
+"""Generated accordion scans with known ground truth: idealised geometry
+(:func:`accordion_scan`) and states of our own simulator (:func:`scan_of_state`).
 
 The surface: a sharp mountain ridge (the central crease) along a circular arc of radius
 R; two flanks leaving it at ``flank_deg`` below the ridge's tangent plane; pleats that
@@ -19,7 +20,7 @@ from accordion.synthetic import rotation_matrix
 
 from .surfaces import grid_faces
 
-__all__ = ["AccordionScan", "accordion_scan"]
+__all__ = ["AccordionScan", "accordion_scan", "scan_of_state"]
 
 
 @dataclass(frozen=True)
@@ -172,15 +173,7 @@ def accordion_scan(
     F = F[np.all(keep[F], axis=1)]
     F = new[F]
     X = X[keep]
-
-    is_out = np.zeros(len(X), bool)
-    k = int(round(outlier_fraction * len(X)))
-    if k:
-        idx = rng.choice(len(X), k, replace=False)
-        d = rng.standard_normal((k, 3))
-        d /= np.linalg.norm(d, axis=1)[:, None]
-        X[idx] += d * rng.uniform(*outlier_range, size=(k, 1))
-        is_out[idx] = True
+    X, is_out = _defects(X, F, rng, 0.0, outlier_fraction, outlier_range)  # noise came before the holes
 
     if not polygonal:
         t = np.linspace(-L / 2, L / 2, 2001) / R
@@ -193,3 +186,105 @@ def accordion_scan(
         crease = crease @ Q.T + T
         towards = Q @ towards
     return AccordionScan(X, F.astype(np.int64), crease, float(R), is_out, towards, N, float(w), float(l))
+
+
+def _defects(X, F, rng, noise, outlier_fraction, outlier_range):
+    """Vertex noise and outlier spikes of a structured-light scan (on a copy)."""
+    X = np.array(X, float)
+    if noise > 0:
+        X = X + noise * rng.standard_normal(X.shape)
+    is_out = np.zeros(len(X), bool)
+    k = int(round(outlier_fraction * len(X)))
+    if k:
+        idx = rng.choice(len(X), k, replace=False)
+        d = rng.standard_normal((k, 3))
+        d /= np.linalg.norm(d, axis=1)[:, None]
+        X[idx] += d * rng.uniform(*outlier_range, size=(k, 1))
+        is_out[idx] = True
+    return X, is_out
+
+
+def scan_of_state(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    crease: np.ndarray,
+    N: int,
+    w: float,
+    l: float,
+    *,
+    spacing: float = 0.45,
+    noise: float = 0.05,
+    n_holes: int = 3,
+    hole_radius: tuple[float, float] = (1.0, 2.5),
+    outlier_fraction: float = 0.005,
+    outlier_range: tuple[float, float] = (1.0, 5.0),
+    pose: bool = True,
+    rng: np.random.Generator | None = None,
+) -> AccordionScan:
+    """A structured-light scan of a simulated (or any triangulated) folded state.
+
+    The state's triangles are split at edge midpoints until no edge is longer than
+    ``spacing`` (``trimesh.remesh.subdivide_to_size``: the surface is unchanged, so
+    the folds stay as sharp as the simulation made them); then the scan's defects:
+    isotropic noise, holes (balls around surface points, the first on the crease),
+    outlier spikes and a random rigid pose.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float ndarray, mm
+        The folded state (e.g. ``state.ply`` of simulate-accordion, whole sheet).
+    faces : (m, 3) int ndarray
+    crease : (k, 3) float ndarray, mm
+        Its central crease (the simulation's ``crease_points``): the truth.
+    N, w, l : int, float, float
+        The pattern.
+    spacing : float
+        Largest edge after subdivision, mm (the mean edge is about 0.6 of it).
+    noise : float
+        Standard deviation of the vertex noise per axis, mm.
+    n_holes, hole_radius, outlier_fraction, outlier_range, pose, rng
+        As for :func:`accordion_scan`.
+
+    Returns
+    -------
+    AccordionScan
+        ``R`` is the radius the shared measurement gives on ``crease`` (what the
+        simulation reports as R_sim); ``towards`` points from the crease to the free
+        edges.
+    """
+    import trimesh
+
+    from accordion.measure import measure_crease
+
+    rng = np.random.default_rng(0) if rng is None else rng
+    V, F = trimesh.remesh.subdivide_to_size(np.asarray(vertices, float), np.asarray(faces, np.int64),
+                                            max_edge=spacing, max_iter=30)
+    V = np.asarray(V, float)
+    F = np.asarray(F, np.int64)
+    # merge the duplicated midpoints so the scan is one connected surface
+    tm = trimesh.Trimesh(V, F, process=False)
+    tm.merge_vertices(digits_vertex=6)
+    V, F = np.asarray(tm.vertices, float), np.asarray(tm.faces, np.int64)
+    crease = np.asarray(crease, float)
+    m = measure_crease(crease, N=N, w=w)
+    towards = V.mean(axis=0) - crease.mean(axis=0)  # from the ridge down the flanks
+    nrm = np.linalg.norm(towards)
+    towards = towards / nrm if nrm > 0 else np.array([0.0, 0.0, -1.0])
+
+    keep = np.ones(len(V), bool)
+    for i in range(n_holes):
+        r = rng.uniform(*hole_radius)
+        c = crease[rng.integers(len(crease) // 6, 5 * len(crease) // 6)] if i == 0 else V[rng.integers(len(V))]
+        keep &= np.sum((V - c) ** 2, axis=1) > r * r
+    new = np.full(len(V), -1)
+    new[keep] = np.arange(keep.sum())
+    F = new[F[np.all(keep[F], axis=1)]]
+    V = V[keep]
+    X, is_out = _defects(V, F, rng, noise, outlier_fraction, outlier_range)
+    if pose:
+        Q = rotation_matrix(rng.standard_normal(3), rng.uniform(0, 2 * math.pi))
+        T = rng.uniform(-100, 100, 3)
+        X = X @ Q.T + T
+        crease = crease @ Q.T + T
+        towards = Q @ towards
+    return AccordionScan(X, F.astype(np.int64), crease, float(m.R), is_out, towards, int(N), float(w), float(l))
