@@ -26,12 +26,16 @@ class SimShape:
     vertices : (n, 3) float ndarray or None, mm
     faces : (m, 3) int ndarray or None
     mean_curvature : (n,) float ndarray or None, 1/mm
+    rest_vertices : (n, 3) float ndarray or None, mm
+        The same vertices in the flat sheet (known for a simulation run here, not for one
+        read from state.ply).
     """
 
     summary: dict
     vertices: np.ndarray | None = None
     faces: np.ndarray | None = None
     mean_curvature: np.ndarray | None = None
+    rest_vertices: np.ndarray | None = None
 
     @property
     def crease(self) -> np.ndarray:
@@ -53,7 +57,7 @@ def run_simulation(pattern: Pattern, resolution: str = "coarse", **kw) -> SimSha
         return None
     x, X, faces, source = full_sheet(res)
     H = mean_curvature(x, X, faces, res.mesh.inside[source])
-    return SimShape(summarize(res, resolution, "compare-accordion", kw.get("h_mm")), x, faces, H)
+    return SimShape(summarize(res, resolution, "compare-accordion", kw.get("h_mm")), x, faces, H, X)
 
 
 def load_simulation(json_path, summary: dict) -> SimShape:

@@ -50,6 +50,12 @@ def _stats(H, trusted):
     return float(np.median(H[use])), float(np.percentile(np.abs(H[use]), 95))
 
 
+#: Largest turning angle at one vertex of a trustworthy central crease, degrees: a turn of
+#: 2 asin(w / 2R) = 60 deg means R = w, far beyond any accordion the paper made or
+#: simulated; a path that turns onto a transverse crease turns by about 90 deg.
+MAX_TURN_DEG = 60.0
+
+
 def _check_arc(d: dict, crease, w_mm) -> None:
     """Refuse a crease that is not an arc of the fitted circle (exit 3).
 
@@ -60,6 +66,12 @@ def _check_arc(d: dict, crease, w_mm) -> None:
     far more; its R would be a wrong number, so none is printed.  Without w, one
     hundredth of the crease length stands in for the sagitta.
     """
+    turns = [abs(a) for a in d.get("turning_angles_deg") or [] if a is not None and np.isfinite(a)]
+    if turns and max(turns) > MAX_TURN_DEG:
+        raise AnalysisError(
+            f"the crease found turns by {max(turns):.0f} deg at one vertex (more than {MAX_TURN_DEG:g} deg, "
+            "a radius below w): a transverse crease was probably followed"
+        )
     rms, R = d.get("fit_rms_mm"), d.get("R_mm")
     if rms is None or not np.isfinite(rms):
         return

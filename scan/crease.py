@@ -36,7 +36,7 @@ __all__ = ["CreaseTrace", "extract_crease"]
 #: Candidates: signed H above this fraction of its 99.5th percentile.
 CANDIDATE_FRACTION = 0.5
 #: A ridge's peak H must exceed this multiple of the scan's median |H|.
-MIN_PEAK_RATIO = 5.0
+MIN_PEAK_RATIO = 3.0
 #: Largest hole crossed along the trace, in supports.
 MAX_GAP = 3.0
 #: Smallest bend between the two flanks of a crease cross-section, degrees.
@@ -47,6 +47,12 @@ MIN_FLANK_POINTS = 10
 MIN_FLANK_EXTENT = 0.4
 #: Gaussian width (in supports) of the weight across the predicted path of the trace.
 ACROSS_WIDTH = 0.5
+#: A candidate crease whose direction changes by more than this between chords one
+#: support long has turned onto another crease (the central crease turns by w / R per
+#: vertex, a few degrees to a few tens).
+MAX_TRACE_TURN_DEG = 45.0
+#: Cross-sections whose flank fits are worse than this multiple of the median are dropped.
+MAX_SECTION_RMS = 2.0
 #: Momentum of the trace direction (weight of the previous direction).
 MOMENTUM = 0.7
 #: Seeds tried per sign (raw traces), and how many of the best raw traces are refined.
@@ -164,6 +170,19 @@ def _trace_from(seed, C, W, tree, rho, max_steps):
     return out
 
 
+def _max_turn_deg(pts, step):
+    """Largest angle between successive chords of a polyline resampled every ``step``."""
+    length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    n = int(length / step) + 1
+    if n < 3:
+        return 0.0
+    q = resample(pts, n)
+    d = np.diff(q, axis=0)
+    d /= np.linalg.norm(d, axis=1)[:, None] + 1e-300
+    c = np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0)
+    return float(np.degrees(np.arccos(c)).max())
+
+
 def _end_tangent(tr, at_end: bool, n: int = 3):
     """Unit direction of a polyline leaving its last (or first) point."""
     seg = tr[-n:] if at_end else tr[:n][::-1]
@@ -222,6 +241,79 @@ def _stitch(traces, rho, max_gap_supports: float = 2.0 * MAX_GAP, max_turn_deg: 
         if grown:
             out.append(chain)
     return out
+
+
+def _circle3(a, b, c):
+    """Centre, unit normal and radius of the circle through three 3D points (None if collinear)."""
+    ab, ac = b - a, c - a
+    n = np.cross(ab, ac)
+    nn = float(n @ n)
+    if nn < 1e-12 * float(ab @ ab) * float(ac @ ac):
+        return None
+    centre = a + (np.cross(n, ab) * float(ac @ ac) + np.cross(ac, n) * float(ab @ ab)) / (2.0 * nn)
+    return centre, n / math.sqrt(nn), float(np.linalg.norm(a - centre))
+
+
+def _arc_trace(C, W, rho, expected_length, rng, n_trials: int = 600):
+    """The central crease as the planar circular arc carrying the most ridge weight.
+
+    A model-based alternative to following the ridge (for scans whose transverse creases
+    are as sharp as the central one, so that a tracer stops at every vertex): RANSAC over
+    circles through three candidate points (Fischler & Bolles 1981), inliers within half
+    a support of the circle, score the weight of the longest run of inliers without a gap
+    over ``MAX_GAP`` supports whose length does not exceed 1.3 x ``expected_length``
+    (a circle through several transverse creases collects short, separated runs).  The
+    winning run, binned every half support along the arc (weighted centroids), is the
+    trace that the flank-fit refinement then places on the apex.
+    """
+    if len(C) < 20 or not expected_length:
+        return None
+    tol = 0.5 * rho
+    best = None
+    p = W / W.sum()
+    for _ in range(n_trials):
+        i, j, k = rng.choice(len(C), 3, replace=False, p=p)
+        # the three points should span a good part of the expected crease
+        if min(np.linalg.norm(C[i] - C[j]), np.linalg.norm(C[j] - C[k]), np.linalg.norm(C[i] - C[k])) < 2 * rho:
+            continue
+        circ = _circle3(C[i], C[j], C[k])
+        if circ is None or circ[2] > 1e3 * expected_length:
+            continue
+        centre, n, r = circ
+        D = C - centre
+        h = D @ n
+        q = D - np.outer(h, n)
+        rad = np.linalg.norm(q, axis=1)
+        inl = np.flatnonzero(np.hypot(rad - r, h) < tol)
+        if len(inl) < 10:
+            continue
+        e1 = _unit(q[i])
+        e2 = np.cross(n, e1)
+        ang = np.arctan2(q[inl] @ e2, q[inl] @ e1)
+        order = np.argsort(ang)
+        s = ang[order] * r
+        gaps = np.flatnonzero(np.diff(s) > MAX_GAP * rho)
+        starts = np.r_[0, gaps + 1]
+        ends = np.r_[gaps, len(s) - 1]
+        wts = W[inl][order]
+        for a0, a1 in zip(starts, ends, strict=True):
+            length = s[a1] - s[a0]
+            if length > 1.3 * expected_length or length < 2 * rho:
+                continue
+            score = float(wts[a0:a1 + 1].sum())
+            if best is None or score > best[0]:
+                best = (score, inl[order[a0:a1 + 1]], s[a0:a1 + 1])
+    if best is None:
+        return None
+    _, idx, s = best
+    edges = np.arange(s[0], s[-1] + 0.5 * rho, 0.5 * rho)
+    pts = []
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        m = (s >= lo) & (s < hi)
+        if m.sum() >= 2:
+            w = W[idx[m]]
+            pts.append((w[:, None] * C[idx[m]]).sum(0) / w.sum())
+    return np.array(pts) if len(pts) >= 3 else None
 
 
 def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
@@ -426,6 +518,10 @@ def extract_crease(
                 continue
             length = float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())
             raw.append((-abs(length - expected_length) if expected_length else length, tr))
+        arc = _arc_trace(C, W, rho, expected_length, np.random.default_rng(0))
+        if arc is not None:
+            length = float(np.linalg.norm(np.diff(arc, axis=0), axis=1).sum())
+            raw.append((-abs(length - expected_length), arc))
         for tr in _stitch([t for _, t in raw], rho):
             length = float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())
             raw.append((-abs(length - expected_length) if expected_length else length, tr))
@@ -436,6 +532,10 @@ def extract_crease(
             tr = resample(tr, n_dense)
             pts, bends, rms = _refine(P, tree_all, tr, up_of, rho, spacing)
             ok = np.all(np.isfinite(pts), axis=1) & (bends >= MIN_FOLD_DEG)
+            if ok.sum() >= 10:
+                # a cross-section through a junction fits a second fold with a line: its
+                # flanks fit badly and its apex is pulled off the crease
+                ok &= rms <= MAX_SECTION_RMS * float(np.nanmedian(rms[ok]))
             if ok.sum() < 3:
                 fold = float(np.nanmedian(bends)) if np.any(np.isfinite(bends)) else math.nan
                 failures.append(fold)
@@ -445,6 +545,8 @@ def extract_crease(
             full = _despike(np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))]),
                             spacing)
             length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())
+            if _max_turn_deg(full, rho) > MAX_TRACE_TURN_DEG:
+                continue  # turned onto a transverse crease: not the central one
             score = -abs(length - expected_length) if expected_length else length
             if best is None or score > best[0]:
                 best = (score, sign, tr, full, length, bends, rms, ok, up_of)

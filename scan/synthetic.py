@@ -207,6 +207,7 @@ def _defects(X, F, rng, noise, outlier_fraction, outlier_range):
 def scan_of_state(
     vertices: np.ndarray,
     faces: np.ndarray,
+    rest_vertices: np.ndarray,
     crease: np.ndarray,
     N: int,
     w: float,
@@ -221,25 +222,32 @@ def scan_of_state(
     pose: bool = True,
     rng: np.random.Generator | None = None,
 ) -> AccordionScan:
-    """A structured-light scan of a simulated (or any triangulated) folded state.
+    """A structured-light scan of a simulated folded state.
 
-    The state's triangles are split at edge midpoints until no edge is longer than
-    ``spacing`` (``trimesh.remesh.subdivide_to_size``: the surface is unchanged, so
-    the folds stay as sharp as the simulation made them); then the scan's defects:
-    isotropic noise, holes (balls around surface points, the first on the crease),
-    outlier spikes and a random rigid pose.
+    The scanner's samples are a regular grid of the *flat* sheet (spacing ``spacing``,
+    grid lines on the central crease x = 0 and on every transverse crease y = i w, so the
+    folds stay sharp), mapped onto the folded state by the simulation's own piecewise
+    linear interpolation (barycentric coordinates of the rest triangle containing each
+    sample, ``matplotlib.tri.LinearTriInterpolator``).  The result is one conforming
+    surface with uniform density, as a scanner gives, not a subdivision of the
+    simulation's graded elements (whose T-junctions would read as boundaries).  Then the
+    scan's defects: isotropic noise, holes (balls around surface points, the first on
+    the crease), outlier spikes and a random rigid pose.
 
     Parameters
     ----------
     vertices : (n, 3) float ndarray, mm
-        The folded state (e.g. ``state.ply`` of simulate-accordion, whole sheet).
+        The folded state (whole sheet, e.g. :func:`sim.observables.full_sheet`).
     faces : (m, 3) int ndarray
+    rest_vertices : (n, 3) float ndarray, mm
+        The same vertices in the flat sheet (z = 0), x across the central crease,
+        y along it.
     crease : (k, 3) float ndarray, mm
-        Its central crease (the simulation's ``crease_points``): the truth.
+        The simulation's central crease (``crease_points``): the truth.
     N, w, l : int, float, float
         The pattern.
     spacing : float
-        Largest edge after subdivision, mm (the mean edge is about 0.6 of it).
+        Grid spacing in the flat sheet, mm (about the scan's mean edge).
     noise : float
         Standard deviation of the vertex noise per axis, mm.
     n_holes, hole_radius, outlier_fraction, outlier_range, pose, rng
@@ -248,43 +256,60 @@ def scan_of_state(
     Returns
     -------
     AccordionScan
-        ``R`` is the radius the shared measurement gives on ``crease`` (what the
-        simulation reports as R_sim); ``towards`` points from the crease to the free
-        edges.
+        ``R`` is the radius the shared measurement gives on the simulated crease (what
+        the simulation reports as R_sim); ``crease`` is that crease, densified.
     """
-    import trimesh
+    import matplotlib.tri as mtri
 
     from accordion.measure import measure_crease
+    from accordion.polyline import densify
 
     rng = np.random.default_rng(0) if rng is None else rng
-    V, F = trimesh.remesh.subdivide_to_size(np.asarray(vertices, float), np.asarray(faces, np.int64),
-                                            max_edge=spacing, max_iter=30)
-    V = np.asarray(V, float)
-    F = np.asarray(F, np.int64)
-    # merge the duplicated midpoints so the scan is one connected surface
-    tm = trimesh.Trimesh(V, F, process=False)
-    tm.merge_vertices(digits_vertex=6)
-    V, F = np.asarray(tm.vertices, float), np.asarray(tm.faces, np.int64)
-    crease = np.asarray(crease, float)
-    m = measure_crease(crease, N=N, w=w)
-    towards = V.mean(axis=0) - crease.mean(axis=0)  # from the ridge down the flanks
-    nrm = np.linalg.norm(towards)
-    towards = towards / nrm if nrm > 0 else np.array([0.0, 0.0, -1.0])
+    x = np.asarray(vertices, float)
+    X = np.asarray(rest_vertices, float)
+    tri = mtri.Triangulation(X[:, 0], X[:, 1], np.asarray(faces, np.int64))
+    x0, x1 = float(X[:, 0].min()), float(X[:, 0].max())
+    y0, y1 = float(X[:, 1].min()), float(X[:, 1].max())
+    nx = 2 * max(1, math.ceil(0.5 * (x1 - x0) / spacing))  # even: x = 0 is a grid line
+    ny = max(1, math.ceil(w / spacing)) * max(1, round((y1 - y0) / w))  # y = i w are grid lines
+    gx = np.linspace(x0, x1, nx + 1)
+    gy = np.linspace(y0, y1, ny + 1)
+    GX, GY = np.meshgrid(gx, gy, indexing="ij")
+    finder = tri.get_trifinder()
+    inside = finder(GX.ravel(), GY.ravel()) >= 0
+    V = np.column_stack([mtri.LinearTriInterpolator(tri, x[:, k])(GX.ravel(), GY.ravel()).filled(np.nan)
+                         for k in range(3)])
+    inside &= np.all(np.isfinite(V), axis=1)
+    F = grid_faces(nx + 1, ny + 1)
+    F = F[np.all(inside[F], axis=1)]
 
-    keep = np.ones(len(V), bool)
+    crease = densify(np.asarray(crease, float), 20)
+    m = measure_crease(crease, N=N, w=w)
+    keep = inside.copy()
     for i in range(n_holes):
         r = rng.uniform(*hole_radius)
-        c = crease[rng.integers(len(crease) // 6, 5 * len(crease) // 6)] if i == 0 else V[rng.integers(len(V))]
+        c = crease[rng.integers(len(crease) // 6, 5 * len(crease) // 6)] if i == 0 else V[rng.choice(
+            np.flatnonzero(inside))]
         keep &= np.sum((V - c) ** 2, axis=1) > r * r
+    F = F[np.all(keep[F], axis=1)]
+    used = np.zeros(len(V), bool)
+    used[F.ravel()] = True
     new = np.full(len(V), -1)
-    new[keep] = np.arange(keep.sum())
-    F = new[F[np.all(keep[F], axis=1)]]
-    V = V[keep]
-    X, is_out = _defects(V, F, rng, noise, outlier_fraction, outlier_range)
+    new[used] = np.arange(used.sum())
+    F = new[F]
+    V = V[used]
+    towards = _unit3(V.mean(axis=0) - crease.mean(axis=0))  # from the ridge down the flanks
+    X_out, is_out = _defects(V, F, rng, noise, outlier_fraction, outlier_range)
     if pose:
         Q = rotation_matrix(rng.standard_normal(3), rng.uniform(0, 2 * math.pi))
         T = rng.uniform(-100, 100, 3)
-        X = X @ Q.T + T
+        X_out = X_out @ Q.T + T
         crease = crease @ Q.T + T
         towards = Q @ towards
-    return AccordionScan(X, F.astype(np.int64), crease, float(m.R), is_out, towards, int(N), float(w), float(l))
+    return AccordionScan(X_out, F.astype(np.int64), crease, float(m.R), is_out, towards, int(N), float(w),
+                         float(l))
+
+
+def _unit3(v):
+    n = float(np.linalg.norm(v))
+    return v / n if n > 0 else np.array([0.0, 0.0, -1.0])

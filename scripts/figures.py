@@ -1,18 +1,21 @@
 """Regenerate the paper's simulation figures from our own simulator (issue 4).
 
-    python scripts/figures.py runs     # write the run lists docs/figures/runs/*.csv
-    python scripts/figures.py sweep    # sweep-accordion over each list into docs/figures/sweep.sqlite
-    python scripts/figures.py plot     # PNG + CSV per figure, docs/figures/claims.json
+    python scripts/figures.py runs  [LEVEL]   # write the run lists docs/figures/runs/LEVEL/*.csv
+    python scripts/figures.py sweep [LEVEL] [GROUP ...]   # sweep-accordion over each list
+    python scripts/figures.py plot  [LEVEL]   # PNG + CSV per figure, docs/figures/claims_LEVEL.json
 
-``make figures`` does the three.  The sweep is resumable: rerunning it skips every
-record already in the database, so the figures can be extended run by run.
+``make figures`` does the three for both levels.  The sweep is resumable: rerunning it
+skips every record already in docs/figures/sweep.sqlite, so the figures can be extended
+run by run.
 
-Every run uses the graded shell with largest element h = w / 1.5 (the first level of
-``simulate-accordion --resolution auto``), except the stability-map runs, which vary the
-resolution on purpose.  h scales with w, so a pattern scaled in l and w is meshed
-alike.  How far h = w / 1.5 is from mesh convergence is measured by the stability-map
-runs and stated in docs/reproduction.md.  Nothing here knows the paper's numbers: the
-lines l = 1.5 w and l = 9 w of Fig. 6 are drawn for reference only.
+LEVEL is the mesh: a graded shell whose largest element is h = w / 2.2 (``w2.2``, the
+default; its figures are docs/figures/*.png) or h = w / 1.5 (``w1.5``, the first level of
+``simulate-accordion --resolution auto``; figures in docs/figures/w1.5/).  h scales with
+w, so a pattern scaled in l and w is meshed alike.  The stability-map runs vary the
+resolution on purpose and are the same for both levels.  Every claim is computed at both
+levels: their difference is the mesh's share of the uncertainty (docs/reproduction.md).
+Nothing here knows the paper's numbers: the lines l = 1.5 w and l = 9 w of Fig. 6 are
+drawn for reference only.
 """
 
 from __future__ import annotations
@@ -29,12 +32,26 @@ FIG = ROOT / "docs" / "figures"
 RUNS = FIG / "runs"
 DB = FIG / "sweep.sqlite"
 W = 14.3  # mm, the paper's face width
-H_REL = 1 / 1.5
+LEVELS = {"w2.2": 1 / 2.2, "w1.5": 1 / 1.5}
+PRIMARY = "w2.2"
+LEVEL = PRIMARY
+H_REL = LEVELS[LEVEL]
+OUTDIR = FIG
+
+
+def set_level(name: str) -> None:
+    """Select the mesh level of the run lists and the output folder."""
+    global LEVEL, H_REL, OUTDIR
+    if name not in LEVELS:
+        raise SystemExit(f"level must be one of {sorted(LEVELS)}, got {name!r}")
+    LEVEL, H_REL = name, LEVELS[name]
+    OUTDIR = FIG if name == PRIMARY else FIG / name
 TIMEOUT_S = 420
 COLUMNS = ["N", "l_mm", "w_mm", "t_mm", "psi0_deg", "resolution", "h_mm", "holes"]
 
 
-def _run(N, l, w=W, t=0.1, psi0=90.0, resolution="medium", h_rel=H_REL, holes=False) -> dict:
+def _run(N, l, w=W, t=0.1, psi0=90.0, resolution="medium", h_rel="level", holes=False) -> dict:
+    h_rel = H_REL if h_rel == "level" else h_rel
     h = "" if h_rel is None else round(h_rel * w, 6)
     return {"N": N, "l_mm": round(l, 4), "w_mm": w, "t_mm": t, "psi0_deg": psi0, "resolution": resolution,
             "h_mm": h, "holes": holes}
@@ -62,25 +79,31 @@ def run_lists() -> dict[str, list[dict]]:
         "psi0": [_run(13, 150.0, psi0=a) for a in PSI0],
         "thickness": [_run(13, 3.0 * W, t=t) for t in THICK],
         "holes": [_run(13, l, holes=hl) for l in (14.3, 42.9, 100.0) for hl in (False, True)],
-        "stability": [_run(N, lw * W, resolution=res, h_rel=hr) for N in STAB_N for lw in STAB_LW
-                      for res, hr in STAB_RES],
+        # cheapest first, so that an interrupted sweep leaves whole resolution levels
+        "stability": [_run(N, lw * W, resolution=res, h_rel=hr) for res, hr in STAB_RES for N in STAB_N
+                      for lw in STAB_LW],
     }
     return lists
 
 
+def _list_path(name: str) -> Path:
+    return RUNS / (f"{name}.csv" if name == "stability" else f"{LEVEL}/{name}.csv")
+
+
 def write_runs() -> None:
-    RUNS.mkdir(parents=True, exist_ok=True)
     for name, rows in run_lists().items():
-        with open(RUNS / f"{name}.csv", "w", newline="") as fh:
+        path = _list_path(name)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", newline="") as fh:
             wr = csv.DictWriter(fh, COLUMNS)
             wr.writeheader()
             wr.writerows(rows)
-        print(f"{RUNS / name}.csv: {len(rows)} runs")
+        print(f"{path}: {len(rows)} runs")
 
 
 def sweep_command(name: str, workers: int = 2) -> list[str]:
-    return ["sweep-accordion", "--list", f"docs/figures/runs/{name}.csv", "--db", "docs/figures/sweep.sqlite",
-            "--workers", str(workers), "--timeout", str(TIMEOUT_S)]
+    return ["sweep-accordion", "--list", str(_list_path(name).relative_to(ROOT)), "--db",
+            "docs/figures/sweep.sqlite", "--workers", str(workers), "--timeout", str(TIMEOUT_S)]
 
 
 def sweep(names=None, workers: int = 2) -> None:
@@ -125,7 +148,7 @@ def _fit_power(x, y):
 
 
 def _write_csv(name, rows, cols):
-    with open(FIG / f"{name}.csv", "w", newline="") as fh:
+    with open(OUTDIR / f"{name}.csv", "w", newline="") as fh:
         wr = csv.DictWriter(fh, cols, extrasaction="ignore")
         wr.writeheader()
         for r in rows:
@@ -171,6 +194,7 @@ def plot() -> dict:
     import numpy as np
 
     recs, canonical, param_key = _records()
+    OUTDIR.mkdir(parents=True, exist_ok=True)
     claims = {}
 
     def ok(rows):
@@ -206,7 +230,7 @@ def plot() -> dict:
     ax[1].legend(fontsize=8)
     ax[1].set_title("R against w at fixed l")
     fig.tight_layout()
-    fig.savefig(FIG / "fig2.png", dpi=120)
+    fig.savefig(OUTDIR / "fig2.png", dpi=120)
     plt.close(fig)
     claims["exponent_l"] = {str(N): {"value": b, "se": sb} for N, (b, sb) in exps_l.items()}
     claims["exponent_w"] = {"value": a, "se": sa, "N": 13, "l_mm": 3 * W}
@@ -229,7 +253,7 @@ def plot() -> dict:
     ax.set_title("Fig. 3: R against l, w = 14.3 mm")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(FIG / "fig3.png", dpi=120)
+    fig.savefig(OUTDIR / "fig3.png", dpi=120)
     plt.close(fig)
     fig, ax = plt.subplots(figsize=(6, 4.2))
     rs = [r for r in ok(rows) if r["N"] == 13 and r.get("psi_edge_dev2_deg2") is not None]
@@ -238,7 +262,7 @@ def plot() -> dict:
     ax.set_ylabel("mean (Psi_edge - Psi0)^2 (deg^2)")
     ax.set_title("Fig. 5b: N = 13, w = 14.3 mm")
     fig.tight_layout()
-    fig.savefig(FIG / "fig5b.png", dpi=120)
+    fig.savefig(OUTDIR / "fig5b.png", dpi=120)
     plt.close(fig)
     claims["regimes_fig3"] = {str(N): [(r["l_mm"], r["regime"]) for r in ok(rows) if r["N"] == N] for N in (9, 13)}
     rs13 = ok([r for r in rows if r["N"] == 13])
@@ -255,7 +279,7 @@ def plot() -> dict:
             eta = 0.5 * (np.asarray(tw["eta_right"]) + np.asarray(tw["eta_left"]))
             ax.plot(np.asarray(tw["s_mm"]) / r["w_mm"], eta, label=f"l = {r['l_mm']:g} mm")
             curves.extend({"l_mm": r["l_mm"], "s_mm": s, "eta": e} for s, e in zip(tw["s_mm"], eta, strict=True))
-    with open(FIG / "fig5a_eta.csv", "w", newline="") as fh:
+    with open(OUTDIR / "fig5a_eta.csv", "w", newline="") as fh:
         wr = csv.DictWriter(fh, ["l_mm", "s_mm", "eta"])
         wr.writeheader()
         wr.writerows(curves)
@@ -264,7 +288,7 @@ def plot() -> dict:
     ax.set_title("Fig. 5a: twist along the face, N = 11, w = 25 mm")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(FIG / "fig5a.png", dpi=120)
+    fig.savefig(OUTDIR / "fig5a.png", dpi=120)
     plt.close(fig)
 
     # Fig. 6: phase diagram in the l-w plane
@@ -291,7 +315,7 @@ def plot() -> dict:
     ax.set_title("Fig. 6: phase diagram, N = 13")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(FIG / "fig6.png", dpi=120)
+    fig.savefig(OUTDIR / "fig6.png", dpi=120)
     plt.close(fig)
     claims["regime_transitions_by_w"] = {str(w): _transitions([r for r in ok(rows + extra) if r["w_mm"] == w])
                                          for w in (7.0, 14.3, 25.0)}
@@ -311,7 +335,7 @@ def plot() -> dict:
         ax.set_ylabel("R (mm)")
         ax.set_title(f"R against {xlabel.split()[0]}: N = 13, l = {rows[0]['l_mm']:g} mm, w = 14.3 mm")
         fig.tight_layout()
-        fig.savefig(FIG / f"{group}.png", dpi=120)
+        fig.savefig(OUTDIR / f"{group}.png", dpi=120)
         plt.close(fig)
         claims[group] = [(r[key], r["R_mm"]) for r in rs]
     rows = _table("holes", recs, canonical, param_key)
@@ -325,12 +349,13 @@ def plot() -> dict:
     ax.set_title("Holes of radius sqrt(2) S0 at the vertices, N = 13")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(FIG / "holes.png", dpi=120)
+    fig.savefig(OUTDIR / "holes.png", dpi=120)
     plt.close(fig)
     claims["holes"] = [(r["l_mm"], r["holes"], r["R_mm"]) for r in ok(rows)]
 
     claims["stability"] = _stability(recs, canonical, param_key, plt, np)
-    (FIG / "claims.json").write_text(json.dumps(claims, indent=1) + "\n")
+    claims["level"] = LEVEL
+    (FIG / f"claims_{LEVEL}.json").write_text(json.dumps(claims, indent=1) + "\n")
     return claims
 
 
@@ -391,7 +416,7 @@ def _stability(recs, canonical, param_key, plt, np):
     ax[1].set_title("R against resolution", fontsize=9)
     ax[1].legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(FIG / "stability.png", dpi=120)
+    fig.savefig(OUTDIR / "stability.png", dpi=120)
     plt.close(fig)
     return auto_choice
 
@@ -399,13 +424,17 @@ def _stability(recs, canonical, param_key, plt, np):
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     what = argv[0] if argv else "all"
-    if what in ("runs", "all"):
-        write_runs()
-    if what in ("sweep", "all"):
-        sweep(argv[1:] or None)
-    if what in ("plot", "all"):
-        claims = plot()
-        print(json.dumps({k: v for k, v in claims.items() if k != "stability"}, indent=1))
+    rest = argv[1:]
+    levels = [rest.pop(0)] if rest and rest[0] in LEVELS else (list(LEVELS) if what == "all" else [PRIMARY])
+    for level in levels:
+        set_level(level)
+        if what in ("runs", "all"):
+            write_runs()
+        if what in ("sweep", "all"):
+            sweep(rest or None)
+        if what in ("plot", "all"):
+            claims = plot()
+            print(json.dumps({k: v for k, v in claims.items() if k != "stability"}, indent=1))
     return 0
 
 
