@@ -55,6 +55,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--fit-psi0", action="store_true",
                    help="find the rest angle whose simulated R equals the measured one")
     p.add_argument("--psi0-range", default="60,175", metavar="LO,HI", help="search range, deg (60,175)")
+    p.add_argument("--db", type=Path, default=None,
+                   help="sweep-accordion database: --fit-psi0 reuses its records of this pattern and mesh "
+                        "and stores the simulations it runs there")
     p.add_argument("--scan-mesh", type=Path, default=None,
                    help="with an analyze-scan JSON: the scanned mesh, for ICP alignment and the deviation map")
     p.add_argument("--similarity", action="store_true",
@@ -291,15 +294,26 @@ def _single(args, out) -> dict:
         k_exp = exp.get("curvature_per_mm")
         k_ci = exp.get("curvature_per_mm_ci95")
 
+        store = _SweepStore(args.db, pattern, args.resolution, args.h_mm) if args.db is not None else None
+
         def k_sim(psi):
             log.info("  psi0 = %.3f deg", psi)
+            if store is not None:
+                return store.simulate(psi)
             s = run_simulation(pattern.replace(psi0=math.radians(psi)), args.resolution, h_mm=args.h_mm)
             return math.nan if s is None else curvature_of(s.summary)
 
-        fit = fit_psi0(k_sim, k_exp, tuple(k_ci) if k_ci and None not in k_ci else None, lo_deg=lo, hi_deg=hi)
+        try:
+            fit = fit_psi0(k_sim, k_exp, tuple(k_ci) if k_ci and None not in k_ci else None, lo_deg=lo, hi_deg=hi,
+                           known=store.known() if store is not None else None)
+        finally:
+            if store is not None:
+                store.close()
         result["psi0_fit"] = {"success": fit.success, "message": fit.message,
                               "evaluations": [list(e) for e in fit.evaluations],
-                              "resolution": args.resolution if args.h_mm is None else f"h={args.h_mm:g} mm"}
+                              "resolution": args.resolution if args.h_mm is None else f"h={args.h_mm:g} mm",
+                              "records_reused": store.reused if store is not None else 0,
+                              "simulations_run": store.ran if store is not None else len(fit.evaluations)}
         if not fit:
             raise AnalysisError(fit.message, result=result)
         result["psi0_eff_deg"] = fit.psi0_deg
@@ -309,6 +323,52 @@ def _single(args, out) -> dict:
 
         write_report(out, result, exp, sim, analysis, deviation)
     return result
+
+
+class _SweepStore:
+    """Simulations of one pattern at varying Psi0, read from and written to a sweep database
+    (the records of ``sweep-accordion``, same keys), so that fits reuse earlier work."""
+
+    def __init__(self, db: Path, pattern, resolution: str, h_mm: float | None):
+        from sim.sweep import canonical, open_db
+
+        try:
+            self.con = open_db(db)
+        except Exception as exc:  # noqa: BLE001 - sqlite3 errors of many kinds
+            raise InputError(f"cannot open the database {db}: {exc}") from None
+        self.base = canonical({"N": pattern.N, "l_mm": pattern.l, "w_mm": pattern.w, "t_mm": pattern.t,
+                               "E_GPa": pattern.E / 1000.0, "nu": pattern.nu, "psi0_deg": 90.0,
+                               "resolution": "medium" if h_mm is not None and resolution == "coarse" else resolution,
+                               "h_mm": h_mm, "holes": False})
+        self.reused = 0
+        self.ran = 0
+
+    def _same(self, params: dict) -> bool:
+        return all(params.get(k) == v for k, v in self.base.items() if k != "psi0_deg")
+
+    def known(self) -> dict[float, float]:
+        """Psi0 -> curvature of the converged records of this pattern and mesh."""
+        from sim.sweep import records
+
+        out = {}
+        for rec in records(self.con, "ok"):
+            k = (rec["result"] or {}).get("curvature_per_mm")
+            if self._same(rec["params"]) and k is not None:
+                out[float(rec["params"]["psi0_deg"])] = float(k)
+        self.reused = len(out)
+        return out
+
+    def simulate(self, psi_deg: float) -> float:
+        from sim.sweep import _code_version, _store, run_one
+
+        rec = run_one({**self.base, "psi0_deg": psi_deg})
+        _store(self.con, rec, _code_version())
+        self.ran += 1
+        k = (rec["result"] or {}).get("curvature_per_mm") if rec["status"] == "ok" else None
+        return math.nan if k is None else float(k)
+
+    def close(self) -> None:
+        self.con.close()
 
 
 def main(argv=None) -> int:

@@ -55,6 +55,7 @@ def fit_psi0(
     hi_deg: float = 175.0,
     n_grid: int = 6,
     xtol_deg: float = 0.1,
+    known: dict[float, float] | None = None,
 ) -> Psi0Fit:
     """Solve curvature_sim(Psi0) = curvature_exp for Psi0.
 
@@ -73,6 +74,10 @@ def fit_psi0(
         Points of the bracketing grid.
     xtol_deg : float
         Brent tolerance.
+    known : dict, optional
+        Psi0 (deg) -> curvature already simulated (sweep records): they are used
+        without calling ``curvature_sim``; when ``n_grid`` or more of them lie in
+        the range and span most of it, they replace the bracketing grid.
 
     Returns
     -------
@@ -89,7 +94,13 @@ def fit_psi0(
             evals.append((psi, cache[psi]))
         return cache[psi]
 
+    inside = {round(float(q), 6): float(v) for q, v in (known or {}).items() if lo_deg <= q <= hi_deg}
+    cache.update(inside)
     grid = [lo_deg + (hi_deg - lo_deg) * i / (n_grid - 1) for i in range(n_grid)]
+    if len(inside) >= n_grid and max(inside) - min(inside) >= 0.8 * (hi_deg - lo_deg):
+        grid = sorted(inside)
+    for q in sorted(inside):
+        evals.append((q, inside[q]))
     vals = [f(p) for p in grid]
 
     def root(target):
