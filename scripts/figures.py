@@ -248,6 +248,9 @@ def plot() -> dict:
     for reg, (m, c) in REGIME_STYLE.items():
         ax.plot([], [], m, color=c, label=f"regime {reg}" if reg else "regime undecided")
     ax.plot([], [], "-", color="0.5", label="N = 9 (small), N = 13 (large, dashed)")
+    for x_ref, ls_ref in ((1.5 * W, ":"), (9 * W, "-.")):
+        ax.axvline(x_ref, color="0.7", ls=ls_ref, lw=0.8)
+    ax.plot([], [], ":", color="0.7", label="paper's l1 = 1.5 w, l2 = 9 w (reference only)")
     ax.set_xlabel("l (mm)")
     ax.set_ylabel("R (mm)")
     ax.set_title("Fig. 3: R against l, w = 14.3 mm")
@@ -284,7 +287,7 @@ def plot() -> dict:
         wr.writeheader()
         wr.writerows(curves)
     ax.set_xlabel("s / w")
-    ax.set_ylabel("eta (rad / mm)")
+    ax.set_ylabel("eta = w dphi/ds (dimensionless)")
     ax.set_title("Fig. 5a: twist along the face, N = 11, w = 25 mm")
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -313,7 +316,7 @@ def plot() -> dict:
     ax.set_xlabel("w (mm)")
     ax.set_ylabel("l (mm)")
     ax.set_title("Fig. 6: phase diagram, N = 13")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
     fig.savefig(OUTDIR / "fig6.png", dpi=120)
     plt.close(fig)
@@ -356,15 +359,64 @@ def plot() -> dict:
     claims["stability"] = _stability(recs, canonical, param_key, plt, np)
     claims["level"] = LEVEL
     (FIG / f"claims_{LEVEL}.json").write_text(json.dumps(claims, indent=1) + "\n")
+    (FIG / f"claims_{LEVEL}.md").write_text(claims_table(claims))
     return claims
 
 
+def _fmt(v, nd=3):
+    return "-" if v is None else (f"{v:.{nd}g}" if isinstance(v, float) else str(v))
+
+
+def claims_table(c: dict) -> str:
+    """Markdown table of the paper's claims against this level's numbers."""
+    el = c.get("exponent_l", {})
+    ew = c.get("exponent_w", {})
+    rows = [("R ~ l^(1/3) at fixed w (Fig. 2)", "exponent 1/3 = 0.333 (N >= 7)",
+             "; ".join(f"N={N}: {_fmt(v['value'])} +/- {_fmt(v['se'], 2)}" for N, v in el.items())),
+            ("R ~ w^(2/3) at fixed l (Fig. 2)", "exponent 2/3 = 0.667",
+             f"N=13, l={_fmt(ew.get('l_mm'))} mm: {_fmt(ew.get('value'))} +/- {_fmt(ew.get('se'), 2)}")]
+    tr = c.get("regime_transitions_by_w", {})
+    rows.append(("l1 (single facet -> faceting)", "l1 ~ 1.5 w",
+                 "; ".join(f"w={w}: l1/w in ({_fmt(v['I->II'][0])}, {_fmt(v['I->II'][1])}]" if "I->II" in v
+                           else f"w={w}: no I -> II seen" for w, v in tr.items())))
+    rows.append(("l2 (faceting -> buckling)", "l2 ~ 9 w",
+                 "; ".join(f"w={w}: " + (f"first III at l/w = {_fmt(v['III'])}" if "III" in v else "no III")
+                           for w, v in tr.items())))
+    ps = c.get("psi0", [])
+    rows.append(("R rises with Psi0, to infinity at 180 deg", "non-linear increase",
+                 ", ".join(f"{_fmt(a)} deg: {_fmt(R)} mm" for a, R in ps)))
+    th = c.get("thickness", [])
+    if th:
+        Rs = [R for _, R in th if R]
+        spread = (max(Rs) - min(Rs)) / (sum(Rs) / len(Rs)) if Rs else None
+        rows.append(("R nearly independent of t (20-200 um)", "marginal effect",
+                     ", ".join(f"t={_fmt(t)} mm: {_fmt(R)} mm" for t, R in th)
+                     + f" (spread {_fmt(100 * spread, 2)}% of the mean)" if spread is not None else ""))
+    ho = c.get("holes", [])
+    pairs = {}
+    for l_mm, hl, R in ho:
+        pairs.setdefault(l_mm, {})[hl] = R
+    rows.append(("holes of radius sqrt(2) S0 change R little", "minimal effect",
+                 "; ".join(f"l={_fmt(l)}: {_fmt(v.get(False))} -> {_fmt(v.get(True))} mm"
+                           + (f" ({_fmt(100 * (v[True] / v[False] - 1), 2)}%)" if v.get(True) and v.get(False) else "")
+                           for l, v in sorted(pairs.items()))))
+    out = [f"Level {c.get('level')} (docs/figures/claims_{c.get('level')}.json)", "",
+           "| claim | paper | ours |", "|---|---|---|"]
+    out += [f"| {a} | {b} | {d} |" for a, b, d in rows]
+    return "\n".join(out) + "\n"
+
+
 def _transitions(rows):
-    """First l of each regime along l (sorted), from the records."""
+    """First l/w of each regime along l and, for II and III, the bracket of the
+    transition: (largest l/w of the previous regime below it, first l/w of it)."""
+    seq = [(r["l_mm"] / r["w_mm"], r["regime"]) for r in sorted(rows, key=lambda r: r["l_mm"]) if r["regime"]]
     first = {}
-    for r in sorted(rows, key=lambda r: r["l_mm"]):
-        if r["regime"] and r["regime"] not in first:
-            first[r["regime"]] = r["l_mm"] / r["w_mm"]
+    for lw, reg in seq:
+        first.setdefault(reg, lw)
+    for reg, prev in (("II", "I"), ("III", "II")):
+        if reg in first:
+            below = [lw for lw, g in seq if g == prev and lw < first[reg]]
+            first[f"{prev}->{reg}"] = [max(below) if below else None, first[reg]]
     return first
 
 
@@ -384,6 +436,10 @@ def _stability(recs, canonical, param_key, plt, np):
             r = next((r for r in rows if r["N"] == N and abs(r["l_mm"] - lw * W) < 1e-6 and r["level"] == lev),
                      None)
             if r is None:
+                continue
+            if r["status"] == "missing":
+                ax[0].scatter(j, i, marker=".", c="0.6", s=20)
+                ax[0].annotate("not run", (j, i - 0.3), fontsize=5, ha="center", color="0.5")
                 continue
             if r["status"] == "ok":
                 it = r["newton_iterations"] or 0
@@ -408,8 +464,10 @@ def _stability(recs, canonical, param_key, plt, np):
                        label=f"N={N}, l/w={lw:g}")
     ax[0].set_yticks(range(len(levels)), levels)
     ax[0].set_xticks(range(len(cases)), [f"N={N}\nl/w={lw:g}" for N, lw in cases], fontsize=7)
-    ax[0].set_title("Newton iterations (green, number), failures (red x);\n"
-                    "circle: --resolution auto converged (1%) there", fontsize=9)
+    n_conv = sum(1 for v in auto_choice.values() if v["auto_converged_at"])
+    ax[0].set_title("Newton iterations (green, number), failures (red x, with the reason);\n"
+                    f"circle: --resolution auto converged (1%) there ({n_conv} of {len(auto_choice)} cases)",
+                    fontsize=9)
     ax[1].axhspan(0.99, 1.01, color="0.9")
     ax[1].set_xticks(range(len(levels)), levels)
     ax[1].set_ylabel("R / R(medium)")
