@@ -214,13 +214,17 @@ def plot() -> dict:
         ax[0].loglog(lw, Rl, "o-", label=f"N = {N}")
         b, sb = _fit_power([r["l_mm"] for r in rs], [r["R_mm"] for r in rs])
         exps_l[N] = (b, sb)
+    bad = [r for r in rows if r["status"] == "failed" and r["w_mm"] == W]
+    if bad:
+        ax[0].plot([], [], "kx", label="not converged: " + ", ".join(f"N={r['N']} l/w={r['l_mm'] / W:g}" for r in bad))
     x = np.array([1.0, 6.0])
-    ax[0].loglog(x, 3.0 * x ** (-2 / 3), "k--", lw=0.8, label="slope -2/3 (R ~ w^2/3 l^1/3)")
+    ax[0].loglog(x, 3.0 * x ** (-2 / 3), "k--", lw=0.8, label="slope -2/3 (R ~ w^2/3 l^1/3), reference")
     ax[0].set_xlabel("l / w")
     ax[0].set_ylabel("R / l")
     ax[0].legend(fontsize=8)
     ax[0].set_title("Fig. 2: R / l against l / w (w = 14.3 mm)")
-    rs = [r for r in ok(rows) if r["N"] == 13 and abs(r["l_mm"] - 3 * W) < 1e-6]
+    rs = sorted({r["w_mm"]: r for r in ok(rows) if r["N"] == 13 and abs(r["l_mm"] - 3 * W) < 1e-6}.values(),
+                key=lambda r: r["w_mm"])  # the w = 14.3 mm run is in both series: once
     a, sa = _fit_power([r["w_mm"] for r in rs], [r["R_mm"] for r in rs])
     if rs:
         ax[1].loglog([r["w_mm"] for r in rs], [r["R_mm"] for r in rs], "o-", color="tab:green",
@@ -356,6 +360,10 @@ def plot() -> dict:
     plt.close(fig)
     claims["holes"] = [(r["l_mm"], r["holes"], r["R_mm"]) for r in ok(rows)]
 
+    level_rows = [r for g in ("fig2", "fig3_fig5b", "fig5a", "fig6", "psi0", "thickness", "holes")
+                  for r in _table(g, recs, canonical, param_key)]
+    claims["regime_III_runs"] = sorted({(r["N"], r["l_mm"], r["w_mm"], r["t_mm"], r["psi0_deg"], r["holes"],
+                                         r["edge_out_of_plane"]) for r in level_rows if r.get("regime") == "III"})
     claims["stability"] = _stability(recs, canonical, param_key, plt, np)
     claims["level"] = LEVEL
     (FIG / f"claims_{LEVEL}.json").write_text(json.dumps(claims, indent=1) + "\n")
@@ -379,9 +387,12 @@ def claims_table(c: dict) -> str:
     rows.append(("l1 (single facet -> faceting)", "l1 ~ 1.5 w",
                  "; ".join(f"w={w}: l1/w in ({_fmt(v['I->II'][0])}, {_fmt(v['I->II'][1])}]" if "I->II" in v
                            else f"w={w}: no I -> II seen" for w, v in tr.items())))
+    iii = c.get("regime_III_runs", [])
     rows.append(("l2 (faceting -> buckling)", "l2 ~ 9 w",
                  "; ".join(f"w={w}: " + (f"first III at l/w = {_fmt(v['III'])}" if "III" in v else "no III")
-                           for w, v in tr.items())))
+                           for w, v in tr.items())
+                 + ("; regime III in any run: " + (", ".join(
+                     f"N={r[0]} l={_fmt(r[1])} w={_fmt(r[2])} (edge {_fmt(r[6], 2)})" for r in iii) or "none"))))
     ps = c.get("psi0", [])
     rows.append(("R rises with Psi0, to infinity at 180 deg", "non-linear increase",
                  ", ".join(f"{_fmt(a)} deg: {_fmt(R)} mm" for a, R in ps)))
@@ -479,6 +490,37 @@ def _stability(recs, canonical, param_key, plt, np):
     return auto_choice
 
 
+def _claim_cells(c: dict) -> list[str]:
+    """One cell per claim row of claims_table, from a level's claims."""
+    body = claims_table(c).strip().splitlines()[4:]
+    return [row.split(" | ")[2].rstrip(" |") for row in body]
+
+
+def update_reproduction() -> None:
+    """Write the claim and stability tables of docs/reproduction.md from claims_*.json."""
+    path = ROOT / "docs" / "reproduction.md"
+    files = {lev: FIG / f"claims_{lev}.json" for lev in LEVELS}
+    if not path.is_file() or not all(f.is_file() for f in files.values()):
+        return
+    c = {lev: json.loads(f.read_text()) for lev, f in files.items()}
+    fine, coarse = _claim_cells(c["w2.2"]), _claim_cells(c["w1.5"])
+    claims = [row.split(" | ")[:2] for row in claims_table(c["w2.2"]).strip().splitlines()[4:]]
+    lines = [f"{a} | {b} | {f} | {g} |" for (a, b), f, g in zip(claims, fine, coarse, strict=True)]
+    stab = []
+    for case, v in c["w2.2"]["stability"].items():
+        R = v["R_mm"]
+        cells = [_fmt(R.get(k)) for k in ("coarse", "h=w/1.5", "h=w/2.2", "medium")]
+        ratio = (f"{100 * (R['h=w/2.2'] / R['medium'] - 1):+.1f}%" if R.get("h=w/2.2") and R.get("medium") else "-")
+        stab.append(f"| {case} | " + " | ".join(cells) + f" | {ratio} |")
+    text = path.read_text()
+    for marker, rows in (("CLAIM_ROWS", lines), ("STABILITY_ROWS", stab)):
+        start, end = f"<!-- {marker} -->", f"<!-- /{marker} -->"
+        if start in text and end in text:
+            a, b = text.index(start) + len(start), text.index(end)
+            text = text[:a] + "\n" + "\n".join(rows) + "\n" + text[b:]
+    path.write_text(text)
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     what = argv[0] if argv else "all"
@@ -493,6 +535,8 @@ def main(argv=None) -> int:
         if what in ("plot", "all"):
             claims = plot()
             print(json.dumps({k: v for k, v in claims.items() if k != "stability"}, indent=1))
+    if what in ("plot", "all"):
+        update_reproduction()
     return 0
 
 
