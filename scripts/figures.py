@@ -79,6 +79,9 @@ def run_lists() -> dict[str, list[dict]]:
         "psi0": [_run(13, 150.0, psi0=a) for a in PSI0],
         "thickness": [_run(13, 3.0 * W, t=t) for t in THICK],
         "holes": [_run(13, l, holes=hl) for l in (14.3, 42.9, 100.0) for hl in (False, True)],
+        # the paper's N = 13 with holes exceeds the 420 s per run here (elements capped at a
+        # third of the hole radius): the same comparison on a pattern that fits
+        "holes_n5": [_run(5, l, holes=hl) for l in (14.3, 28.6) for hl in (False, True)],
         # cheapest first, so that an interrupted sweep leaves whole resolution levels
         "stability": [_run(N, lw * W, resolution=res, h_rel=hr) for res, hr in STAB_RES for N in STAB_N
                       for lw in STAB_LW],
@@ -345,22 +348,30 @@ def plot() -> dict:
         fig.savefig(OUTDIR / f"{group}.png", dpi=120)
         plt.close(fig)
         claims[group] = [(r[key], r["R_mm"]) for r in rs]
-    rows = _table("holes", recs, canonical, param_key)
+    rows = _table("holes", recs, canonical, param_key) + _table("holes_n5", recs, canonical, param_key)
     _write_csv("holes", rows, BASE_COLS)
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    for hl, m in ((False, "o-"), (True, "s--")):
-        rs = [r for r in ok(rows) if r["holes"] == hl]
-        ax.plot([r["l_mm"] for r in rs], [r["R_mm"] for r in rs], m, label="holes" if hl else "no holes")
+    for N, col in ((13, "tab:blue"), (5, "tab:green")):
+        for hl, m in ((False, "o-"), (True, "s--")):
+            rs = [r for r in ok(rows) if r["holes"] == hl and r["N"] == N]
+            if rs:
+                ax.plot([r["l_mm"] for r in rs], [r["R_mm"] for r in rs], m, color=col,
+                        label=f"N = {N}, " + ("holes" if hl else "no holes"))
+    bad = [r for r in rows if r["status"] == "failed"]
+    if bad:
+        ax.plot([], [], "kx", label="not converged in 420 s: " + ", ".join(
+            f"N={r['N']} l={r['l_mm']:g}{' holes' if r['holes'] else ''}" for r in bad))
     ax.set_xlabel("l (mm)")
     ax.set_ylabel("R (mm)")
-    ax.set_title("Holes of radius sqrt(2) S0 at the vertices, N = 13")
-    ax.legend()
+    ax.set_title("Holes of radius sqrt(2) S0 at the vertices, w = 14.3 mm")
+    ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(OUTDIR / "holes.png", dpi=120)
     plt.close(fig)
-    claims["holes"] = [(r["l_mm"], r["holes"], r["R_mm"]) for r in ok(rows)]
+    claims["holes"] = [(r["N"], r["l_mm"], r["holes"], r["R_mm"]) for r in ok(rows)]
+    claims["holes_failed"] = [(r["N"], r["l_mm"], r["holes"], r["message"]) for r in rows if r["status"] == "failed"]
 
-    level_rows = [r for g in ("fig2", "fig3_fig5b", "fig5a", "fig6", "psi0", "thickness", "holes")
+    level_rows = [r for g in ("fig2", "fig3_fig5b", "fig5a", "fig6", "psi0", "thickness", "holes", "holes_n5")
                   for r in _table(g, recs, canonical, param_key)]
     claims["regime_III_runs"] = sorted({(r["N"], r["l_mm"], r["w_mm"], r["t_mm"], r["psi0_deg"], r["holes"],
                                          r["edge_out_of_plane"]) for r in level_rows if r.get("regime") == "III"})
@@ -405,12 +416,14 @@ def claims_table(c: dict) -> str:
                      + f" (spread {_fmt(100 * spread, 2)}% of the mean)" if spread is not None else ""))
     ho = c.get("holes", [])
     pairs = {}
-    for l_mm, hl, R in ho:
-        pairs.setdefault(l_mm, {})[hl] = R
+    for N, l_mm, hl, R in ho:
+        pairs.setdefault((N, l_mm), {})[hl] = R
+    failed = {(N, l_mm) for N, l_mm, hl, _ in c.get("holes_failed", []) if hl}
     rows.append(("holes of radius sqrt(2) S0 change R little", "minimal effect",
-                 "; ".join(f"l={_fmt(l)}: {_fmt(v.get(False))} -> {_fmt(v.get(True))} mm"
+                 "; ".join(f"N={N} l={_fmt(l)}: {_fmt(v.get(False))} -> "
+                           + ("not converged in 420 s" if (N, l) in failed else f"{_fmt(v.get(True))} mm")
                            + (f" ({_fmt(100 * (v[True] / v[False] - 1), 2)}%)" if v.get(True) and v.get(False) else "")
-                           for l, v in sorted(pairs.items()))))
+                           for (N, l), v in sorted(pairs.items()))))
     out = [f"Level {c.get('level')} (docs/figures/claims_{c.get('level')}.json)", "",
            "| claim | paper | ours |", "|---|---|---|"]
     out += [f"| {a} | {b} | {d} |" for a, b, d in rows]
@@ -479,13 +492,20 @@ def _stability(recs, canonical, param_key, plt, np):
     ax[0].set_title("Newton iterations (green, number), failures (red x, with the reason);\n"
                     f"circle: --resolution auto converged (1%) there ({n_conv} of {len(auto_choice)} cases)",
                     fontsize=9)
-    ax[1].axhspan(0.99, 1.01, color="0.9")
+    failed = sorted((r["params"]["N"], r["params"]["l_mm"], r["params"]["w_mm"], r["params"]["h_mm"] or 0.0,
+                     r["params"]["resolution"], r["params"]["holes"], (r["message"] or "")[:60])
+                    for r in recs.values() if r["status"] == "failed")
+    if failed:
+        txt = "Runs of all figures that failed (reported as failures, no shape):\n" + "\n".join(
+            f"N={N} l={l:g} w={w:g} {'h=' + format(h, '.3g') if h else res}{' holes' if hl else ''}: {m}"
+            for N, l, w, h, res, hl, m in failed[:14])
+        fig.text(0.01, -0.02, txt, fontsize=6, va="top", family="monospace")
     ax[1].set_xticks(range(len(levels)), levels)
     ax[1].set_ylabel("R / R(medium)")
     ax[1].set_title("R against resolution", fontsize=9)
     ax[1].legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(OUTDIR / "stability.png", dpi=120)
+    fig.savefig(OUTDIR / "stability.png", dpi=120, bbox_inches="tight")
     plt.close(fig)
     return auto_choice
 
