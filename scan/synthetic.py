@@ -168,11 +168,7 @@ def accordion_scan(
         sc = rng.uniform(-0.35 * L, 0.35 * L)
         uc = 0.0 if i == 0 else rng.uniform(-0.8 * l, 0.8 * l)
         keep &= (S - sc) ** 2 + (U - uc) ** 2 > r * r
-    new = np.full(len(X), -1)
-    new[keep] = np.arange(keep.sum())
-    F = F[np.all(keep[F], axis=1)]
-    F = new[F]
-    X = X[keep]
+    X, F = _drop_vertices(X, F, keep)
     X, is_out = _defects(X, F, rng, 0.0, outlier_fraction, outlier_range)  # noise came before the holes
 
     if not polygonal:
@@ -180,12 +176,22 @@ def accordion_scan(
         crease = np.column_stack([np.zeros_like(t), R * np.sin(t), R * np.cos(t) - R])
     towards = np.array([0.0, 0.0, -1.0])
     if pose:
-        Q = rotation_matrix(rng.standard_normal(3), rng.uniform(0, 2 * math.pi))
-        T = rng.uniform(-100, 100, 3)
-        X = X @ Q.T + T
-        crease = crease @ Q.T + T
-        towards = Q @ towards
+        X, crease, towards = _random_pose(rng, X, crease, towards)
     return AccordionScan(X, F.astype(np.int64), crease, float(R), is_out, towards, N, float(w), float(l))
+
+
+def _drop_vertices(X, F, keep):
+    """Remove the vertices where ``keep`` is False and every face touching them."""
+    new = np.full(len(X), -1)
+    new[keep] = np.arange(int(keep.sum()))
+    return X[keep], new[F[np.all(keep[F], axis=1)]]
+
+
+def _random_pose(rng, X, crease, towards):
+    """A random rotation and a translation up to 100 mm applied to a scan and its truth."""
+    Q = rotation_matrix(rng.standard_normal(3), rng.uniform(0, 2 * math.pi))
+    T = rng.uniform(-100, 100, 3)
+    return X @ Q.T + T, crease @ Q.T + T, Q @ towards
 
 
 def _defects(X, F, rng, noise, outlier_fraction, outlier_range):
@@ -294,18 +300,11 @@ def scan_of_state(
     F = F[np.all(keep[F], axis=1)]
     used = np.zeros(len(V), bool)
     used[F.ravel()] = True
-    new = np.full(len(V), -1)
-    new[used] = np.arange(used.sum())
-    F = new[F]
-    V = V[used]
+    V, F = _drop_vertices(V, F, used)
     towards = _unit3(V.mean(axis=0) - crease.mean(axis=0))  # from the ridge down the flanks
     X_out, is_out = _defects(V, F, rng, noise, outlier_fraction, outlier_range)
     if pose:
-        Q = rotation_matrix(rng.standard_normal(3), rng.uniform(0, 2 * math.pi))
-        T = rng.uniform(-100, 100, 3)
-        X_out = X_out @ Q.T + T
-        crease = crease @ Q.T + T
-        towards = Q @ towards
+        X_out, crease, towards = _random_pose(rng, X_out, crease, towards)
     return AccordionScan(X_out, F.astype(np.int64), crease, float(m.R), is_out, towards, int(N), float(w),
                          float(l))
 
