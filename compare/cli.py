@@ -359,10 +359,10 @@ class _SweepStore:
         return out
 
     def simulate(self, psi_deg: float) -> float:
-        from sim.sweep import _code_version, _store, run_one
+        from sim.sweep import run_one, store
 
         rec = run_one({**self.base, "psi0_deg": psi_deg})
-        _store(self.con, rec, _code_version())
+        store(self.con, rec)
         self.ran += 1
         k = (rec["result"] or {}).get("curvature_per_mm") if rec["status"] == "ok" else None
         return math.nan if k is None else float(k)

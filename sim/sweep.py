@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 __all__ = ["canonical", "param_key", "expand_grid", "open_db", "done_keys", "run_one", "run_sweep", "records",
-           "PARAM_DEFAULTS"]
+           "store", "PARAM_DEFAULTS"]
 
 log = logging.getLogger("creaselab.sweep")
 
@@ -162,6 +162,11 @@ def _store(con: sqlite3.Connection, rec: dict, version: str) -> bool:
              None if rec["result"] is None else json.dumps(_clean(rec["result"]), sort_keys=True),
              rec["elapsed_s"], version, time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())))
     return cur.rowcount == 1
+
+
+def store(con: sqlite3.Connection, rec: dict) -> bool:
+    """Store one record of :func:`run_one` (its own transaction); False if its key was there."""
+    return _store(con, rec, _code_version())
 
 
 def _clean(obj):
