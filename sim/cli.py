@@ -144,7 +144,7 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
     m, pts = measure_R(res)
     x, X, faces, source = full_sheet(res)
     twist = twist_profile(res)
-    regime = classify_regime(x, X, p, twist)
+    regime = classify_regime(x, X, p, twist, decidable=res.mesh.cells != "crossed")
     pe = psi_edge(res)
     params = p.to_dict()
     params.update({"resolution": resolution, "h_mm": h_mm, "model": "half" if res.model.is_half else "full",

@@ -43,7 +43,7 @@ def _out_of_plane(points) -> float:
     return float(fit_plane(P).rms)
 
 
-def classify_regime(x: np.ndarray, X: np.ndarray, pattern, twist: dict) -> dict:
+def classify_regime(x: np.ndarray, X: np.ndarray, pattern, twist: dict, decidable: bool = True) -> dict:
     """Regime and its evidence.
 
     Parameters
@@ -53,6 +53,10 @@ def classify_regime(x: np.ndarray, X: np.ndarray, pattern, twist: dict) -> dict:
     pattern : Pattern
     twist : dict
         From :func:`sim.observables.twist_profile`.
+    decidable : bool
+        False for the coarse N5B8-like mesh: it cannot facet, and its metastable states
+        with creases left unfolded put the free-edge tips out of plane without any
+        buckling, so the evidence is reported but no regime is decided.
 
     Returns
     -------
@@ -72,7 +76,10 @@ def classify_regime(x: np.ndarray, X: np.ndarray, pattern, twist: dict) -> dict:
         near, far = eta[s < pattern.w], eta[s > pattern.w]
         if near.size and far.size and far.mean() > 0:
             contrast = float(near.mean() / far.mean())
-    if max(dev) > BUCKLING_TOL:
+    if not decidable:
+        regime, basis = None, ("coarse mesh: it cannot facet, and its unfolded creases move the free edges "
+                               "without buckling; regime not decided (the evidence is reported)")
+    elif max(dev) > BUCKLING_TOL:
         regime, basis = "III", f"free-edge crease tips leave their plane by {max(dev):.3g} (N+1)w"
     elif contrast is None:
         regime, basis = None, "no twist profile (coarse mesh or l < 2 w): faceting not measurable"

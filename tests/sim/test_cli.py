@@ -38,6 +38,15 @@ def test_json_contract(run_out):
     assert d["energy"]["total"] == pytest.approx(sum(v for k, v in d["energy"].items() if k != "total"))
 
 
+def test_coarse_mesh_decides_no_regime(run_out):
+    """The coarse N5B8-like mesh cannot facet and its unfolded creases move the free edges:
+    measured N=13, l=60 coarse was classified III before this rule.  The evidence stays."""
+    _, d, _ = run_out
+    assert d["regime"] is None
+    ev = d["regime_evidence"]
+    assert "coarse" in ev["basis"] and len(ev["edge_out_of_plane"]) == 2
+
+
 def test_output_files(run_out):
     _, d, out = run_out
     for name in ("state.ply", "result.json", "shape.png", "state.vtu", "state.fold", "pattern.svg"):
