@@ -25,6 +25,7 @@ import numpy as np
 __all__ = [
     "arc_length",
     "densify",
+    "even_sampling",
     "resample",
     "turning_angles",
     "Segmentation",
@@ -103,6 +104,30 @@ def densify(points: np.ndarray, per_segment: int = 20) -> np.ndarray:
     t = np.arange(per_segment) / per_segment
     D = (P[:-1, None, :] + t[None, :, None] * (P[1:] - P[:-1])[:, None, :]).reshape(-1, P.shape[1])
     return np.vstack([D, P[-1:]])
+
+
+def even_sampling(points: np.ndarray, per_step: int = 4) -> np.ndarray:
+    """Resample a polyline evenly in arc length, ``per_step`` points per median segment.
+
+    The paper's R is the best-fit arc to a crease *curve*; a fit to unevenly spaced points
+    (gaps where measurements were dropped, graded meshes) weights some stretches more.
+
+    Parameters
+    ----------
+    points : (m, d) float ndarray, m >= 2
+    per_step : int
+        Points per median segment length of the input.
+
+    Returns
+    -------
+    (n, d) float ndarray, n >= m
+    """
+    P = np.asarray(points, dtype=float)
+    seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    step = float(np.median(seg[seg > 0])) / per_step if np.any(seg > 0) else 0.0
+    if step <= 0:
+        raise ValueError("polyline has zero length")
+    return resample(P, max(len(P), int(math.ceil(seg.sum() / step)) + 1))
 
 
 def turning_angles(vertices: np.ndarray) -> np.ndarray:

@@ -176,6 +176,7 @@ def _handler(args, out) -> dict:
     crease = None
     if not args.curvature_only:
         from accordion.measure import measure_crease
+        from accordion.polyline import even_sampling
 
         from .crease import extract_crease
 
@@ -186,7 +187,10 @@ def _handler(args, out) -> dict:
             raise AnalysisError(f"no trustworthy central crease: {crease.message}; "
                                 "use --curvature-only for surfaces that are not accordions")
         warnings.extend(crease.warnings)
-        m = measure_crease(crease.points, N=args.N, w=args.w_mm, towards=-crease.up)
+        # the paper's R is the best-fit arc to the crease *curve*: every mm of it weighs the
+        # same, so the fit sees the polyline resampled evenly (cross-sections dropped at
+        # junctions and holes would otherwise under-weight those stretches)
+        m = measure_crease(even_sampling(crease.points), N=args.N, w=args.w_mm, towards=-crease.up)
         if not m:
             raise AnalysisError(f"the crease could not be measured: {m.message}")
         warnings.extend(m.warnings)

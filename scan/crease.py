@@ -11,11 +11,20 @@ Two stages:
    orientation is arbitrary); the longest trace wins (with ``expected_length``: the one
    closest to it).
 2. *Refine* without curvature: APSS spreads a fold over ~10 edges and the candidates'
-   centroid sits below the apex, so every trace point is replaced by the intersection of
-   two lines fitted (least squares, one trimming pass) to the raw vertices of the two
-   flanks in a thin cross-section (``shared/research/scan-apss.md``: "refine after, e.g.
-   intersect plane fits on both sides").  A cross-section whose flanks bend by less than
-   ``MIN_FOLD_DEG`` is not a crease and is dropped.
+   centroid sits below the apex, so every trace point is replaced by the apex of the raw
+   vertices in a thin cross-section (``shared/research/scan-apss.md``: "refine after, e.g.
+   intersect plane fits on both sides").  Two estimates: the intersection of two lines
+   fitted (one trimming pass) to the whole flanks, and a continuous two-line (hinge) fit
+   to the points within ``LOCAL_CORE_SPACINGS`` of the apex (:func:`_kink_search`).  The
+   wide fit is the more precise where the flanks are flat out to a support (idealised
+   folds), but where the faces bend away from the crease or a transverse crease cuts the
+   flank (simulated and real sheets, junctions) it meets off the ridge (by 0.5-1.6 mm on
+   simulated states); it is kept only when it agrees with the hinge fit within
+   ``WIDE_AGREE`` standard errors.  A cross-section whose flanks bend by less than
+   ``MIN_FOLD_DEG`` is not a crease and is dropped.  After the extension past holes and
+   ends the whole crease is sectioned again densely, smoothed along itself (a local
+   quadratic over ``SMOOTH_SUPPORTS`` supports) and carried on straight to the surface's
+   ends (:func:`_to_ends`; the paper's R weighs the ends most).
 
 The result is refused (``success=False``) when no ridge, too short a ridge (or, with the
 pattern known, one whose length is far from (N+1) w), too gentle a fold, or a rough path
@@ -53,6 +62,12 @@ ACROSS_WIDTH = 0.5
 MAX_TRACE_TURN_DEG = 45.0
 #: Cross-sections whose flank fits are worse than this multiple of the median are dropped.
 MAX_SECTION_RMS = 2.0
+#: Apex of each cross-section from the points within this many point spacings of it (a
+#: continuous two-line fit, :func:`_kink_search`) ...
+LOCAL_CORE_SPACINGS = 3.0
+LOCAL_SLAB_SPACINGS = 3.0
+#: ... unless the wide flank fits' apex is within this many standard errors of it.
+WIDE_AGREE = 3.0
 #: Momentum of the trace direction (weight of the previous direction).
 MOMENTUM = 0.7
 #: Seeds tried per sign (raw traces), and how many of the best raw traces are refined.
@@ -70,6 +85,11 @@ DENSE_STEP_SPACINGS = 2.0
 #: spacings) from a quadratic through their neighbours are dropped.
 DESPIKE_Z = 4.0
 DESPIKE_MIN_SPACINGS = 1.0
+#: Final smoothing of the crease points: a local quadratic over this many supports either side.
+SMOOTH_SUPPORTS = 0.5
+#: Straight continuation of the crease to the surface's end: at most this many supports.
+MAX_END_SUPPORTS = 1.5
+END_FIT_SUPPORTS = 0.75
 #: A crease whose points lie (median) further than this fraction of the trace scale from a
 #: local quadratic through their neighbours is noise, not a crease.
 MAX_ROUGHNESS = 0.05
@@ -97,6 +117,9 @@ class CreaseTrace:
     sign : int
         Sign of H on the ridge for the given normals.
     warnings : tuple of str
+    extrapolated_mm : (2,) tuple of float
+        Length of straight continuation added at the first and the last end (no
+        cross-section fits there: the sheet's end cuts the flanks).
     """
 
     success: bool
@@ -108,6 +131,7 @@ class CreaseTrace:
     rms_mm: float = math.nan
     sign: int = 0
     warnings: tuple = ()
+    extrapolated_mm: tuple = (0.0, 0.0)
 
     def __bool__(self) -> bool:
         return bool(self.success)
@@ -316,6 +340,55 @@ def _arc_trace(C, W, rho, expected_length, rng, n_trials: int = 600):
     return np.array(pts) if len(pts) >= 3 else None
 
 
+def _robust_sigma(r):
+    r = np.asarray(r, float)
+    return float(1.4826 * np.median(np.abs(r - np.median(r))))
+
+
+def _kink_search(a, b, centre, reach, win, step):
+    """Apex of a ridge profile b(a) from the points next to it.
+
+    The continuous two-line model b = b0 + s_r (a - a0)_+ + s_l (a - a0)_- is fitted to
+    the points within ``win`` of each trial a0 (every ``step`` within ``reach`` of
+    ``centre``) and the trial with the smallest residual wins (no trimming: a misplaced
+    hinge would trim the points at the apex and score well), refined between grid points
+    by a parabola through the scores.  Near a junction the flanks of a wide cross-section
+    are broken by the transverse creases, and the faces of a sheet bend away from the
+    crease; a window that straddles the true apex is the only one whose both sides are
+    straight.
+
+    Returns (a0, b0, rms, standard error of a0) or None when no trial is a ridge."""
+    grid = np.arange(centre - reach, centre + reach + 0.5 * step, step)
+    scores = np.full(len(grid), np.inf)
+    fits = [None] * len(grid)
+    for i, a0 in enumerate(grid):
+        m = np.abs(a - a0) < win
+        d = a[m] - a0
+        if (d > 0).sum() < 4 or (d < 0).sum() < 4:
+            continue
+        A = np.column_stack([np.ones(m.sum()), np.maximum(d, 0.0), np.minimum(d, 0.0)])
+        y = b[m]
+        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+        r = y - A @ coef
+        if not (coef[1] < 0 < coef[2]):  # not a ridge here
+            continue
+        scores[i] = float(r @ r) / (len(r) - 3)
+        fits[i] = (coef, (A[:, 1] > 0).sum(), (A[:, 2] < 0).sum())
+    if not np.isfinite(scores).any():
+        return None
+    i = int(np.argmin(scores))
+    a0 = float(grid[i])
+    if 0 < i < len(grid) - 1 and np.isfinite(scores[i - 1]) and np.isfinite(scores[i + 1]):
+        den = scores[i - 1] - 2 * scores[i] + scores[i + 1]
+        if den > 0:
+            a0 += 0.5 * step * float(np.clip((scores[i - 1] - scores[i + 1]) / den, -1.0, 1.0))
+    coef, n_r, n_l = fits[i]
+    b0 = float(coef[0] + (coef[1] if a0 > grid[i] else coef[2]) * (a0 - grid[i]))
+    rms = math.sqrt(scores[i])
+    se = 2.0 * rms * math.sqrt(1.0 / max(n_r, 1) + 1.0 / max(n_l, 1)) / float(coef[2] - coef[1])
+    return a0, b0, rms, se
+
+
 def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     """Apex of the fold at p: intersection of line fits to the two flanks in the slab across
     tangent t.  Returns (apex or None, bend in degrees, rms of the fits)."""
@@ -325,15 +398,18 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     e1 = np.cross(t, up)
     ii = tree_all.query_ball_point(p, 1.5 * rho)
     if len(ii) < 20:
-        return None, math.nan, math.nan
-    X = P_all[ii] - p
-    X = X[np.abs(X @ t) < slab]
+        return None, math.nan, math.nan, math.nan
+    X0 = P_all[ii] - p
+    along = X0 @ t
+    if (along > 0.5 * slab).sum() < 3 or (along < -0.5 * slab).sum() < 3:
+        return None, math.nan, math.nan, math.nan  # the sheet's end (or a hole) cuts the slab
+    X = X0[np.abs(along) < slab]
     a, b = X @ e1, X @ up
     lines = []
     for side in (1, -1):
         m = side * a > a_in
         if m.sum() < MIN_FLANK_POINTS or np.ptp(a[m]) < MIN_FLANK_EXTENT * rho:
-            return None, math.nan, math.nan
+            return None, math.nan, math.nan, math.nan
         A = np.column_stack([a[m], np.ones(m.sum())])
         y = b[m]
         coef = np.linalg.lstsq(A, y, rcond=None)[0]
@@ -353,25 +429,45 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
         bend = -bend
     rms = 0.5 * (rr + rl)
     if abs(mr - ml) < 1e-9:
-        return None, bend, rms
+        return None, bend, rms, math.nan
     a_star = (cl - cr) / (mr - ml)
     if abs(a_star) > 0.5 * rho:
-        return None, bend, rms
-    return p + a_star * e1 + (mr * a_star + cr) * up, bend, rms
+        return None, bend, rms, math.nan
+    b_star = mr * a_star + cr
+    # the apex from the points next to it, in a thicker slab (the crease is straight over
+    # a few spacings along itself; the two-line fit needs the points)
+    thick = max(slab, LOCAL_SLAB_SPACINGS * spacing)
+    Xk = X0[np.abs(along) < thick]
+    if along.max() < 0.8 * thick or along.min() > -0.8 * thick:
+        Xk = X  # cut by the sheet's end: the thin slab only
+    kink = _kink_search(Xk @ e1, Xk @ up, a_star, 0.5 * rho, LOCAL_CORE_SPACINGS * spacing, 0.5 * spacing)
+    if kink is None:
+        return p + a_star * e1 + b_star * up, bend, rms, math.nan
+    a_k, b_k, local_rms, se = kink
+    if abs(a_star - a_k) < WIDE_AGREE * se:
+        # the wide fits agree with the points next to the apex: the flanks are straight
+        # across the whole cross-section (idealised folds, flat faces) and the wide fits,
+        # using the most points, are the more precise
+        return p + a_star * e1 + b_star * up, bend, rms, local_rms
+    return p + a_k * e1 + b_k * up, bend, rms, local_rms
 
 
 def _refine(P_all, tree_all, trace, up_of, rho, spacing):
-    """Cross-section refinement of every trace point. Returns (points, bends, rms)."""
+    """Cross-section refinement of every trace point.
+
+    Returns (points, bends, rms of the wide flank fits, rms of the local two-line fit)."""
     n = len(trace)
     out = np.full((n, 3), np.nan)
     bends = np.full(n, np.nan)
     rms = np.full(n, np.nan)
+    local = np.full(n, np.nan)
     for i in range(n):
         t = _unit(trace[min(i + 2, n - 1)] - trace[max(i - 2, 0)])
-        apex, bends[i], rms[i] = _cross_section(P_all, tree_all, trace[i], t, up_of(trace[i]), rho, spacing)
+        apex, bends[i], rms[i], local[i] = _cross_section(P_all, tree_all, trace[i], t, up_of(trace[i]),
+                                                          rho, spacing)
         if apex is not None:
             out[i] = apex
-    return out, bends, rms
+    return out, bends, rms, local
 
 
 def _local_residuals(pts, half=5):
@@ -390,6 +486,24 @@ def _local_residuals(pts, half=5):
         coef = np.linalg.lstsq(A, pts[j], rcond=None)[0]
         res[i] = np.linalg.norm(pts[i] - coef[0])
     return res
+
+
+def _smooth_along(pts, half_width):
+    """Each point replaced by a local quadratic (in arc length) through the points within
+    ``half_width`` of it along the crease: the cross-sections' noise is independent from
+    one to the next while the crease is smooth on that scale except at its vertices (a
+    kink of angle phi is rounded by ~0.1 phi x the window)."""
+    n = len(pts)
+    if half_width <= 0 or n < 5:
+        return pts
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    out = pts.copy()
+    for i in range(n):
+        j = np.flatnonzero(np.abs(s - s[i]) <= half_width)
+        if len(j) >= 4:
+            A = np.column_stack([np.ones(len(j)), s[j] - s[i], (s[j] - s[i]) ** 2])
+            out[i] = np.linalg.lstsq(A, pts[j], rcond=None)[0][0]
+    return out
 
 
 def _despike(pts, spacing, passes=2):
@@ -418,7 +532,7 @@ def _extend(P_all, tree_all, pts, up_of, rho, spacing, max_steps, step):
             got = None
             for k in range(1, int(MAX_GAP * rho / step) + 1):
                 g = q + k * step * d
-                apex, bend, _ = _cross_section(P_all, tree_all, g, d, up_of(g), rho, spacing)
+                apex, bend, _, _ = _cross_section(P_all, tree_all, g, d, up_of(g), rho, spacing)
                 if apex is not None and bend >= MIN_FOLD_DEG and np.linalg.norm(apex - g) < 0.5 * rho:
                     got = apex
                     break
@@ -433,6 +547,60 @@ def _extend(P_all, tree_all, pts, up_of, rho, spacing, max_steps, step):
         added.append(new)
     after, before = added
     return before[::-1], after
+
+
+def _to_ends(P_all, tree_all, pts, rho, spacing, step):
+    """Carry the crease on from each end to where the surface ends.
+
+    The last cross-section sits a slab or more inside the sheet (a cut flank is no fit),
+    and the paper's R weighs the ends most: a crease a few mm short reads a percent off.
+    The continuation is the straight line of the last ``END_FIT_SUPPORTS`` supports (the
+    end faces are flat; an arc of radius R strays from its tangent by s^2 / 2R, 0.02 mm for
+    1.5 mm at R = 60 mm); the surface is followed along it through the vertices within a
+    spacing, without a gap of more than three spacings,
+    at most ``MAX_END_SUPPORTS`` supports.  Returns the points added before the first and
+    after the last, and the two lengths added (mm)."""
+    from scipy.spatial import cKDTree
+
+    r_cyl, gap_max = 1.0 * spacing, 3.0 * spacing
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    reach = MAX_END_SUPPORTS * rho
+    added, lengths = [], []
+    for at_end in (False, True):
+        u = (s - s[-1]) if at_end else (s[0] - s)  # arc length outward from this end, <= 0
+        near = u >= -END_FIT_SUPPORTS * rho
+        none = (np.zeros((0, 3)), 0.0)
+        if near.sum() < 4:
+            added.append(none[0])
+            lengths.append(none[1])
+            continue
+        A = np.column_stack([np.ones(near.sum()), u[near]])
+        coef = np.vstack([np.linalg.lstsq(A, pts[near], rcond=None)[0], np.zeros(3)])
+        ds = 0.25 * spacing
+        uu = np.arange(ds, reach + ds, ds)
+        if len(uu) < 2:
+            added.append(none[0])
+            lengths.append(none[1])
+            continue
+        curve = coef[0] + np.outer(uu, coef[1]) + np.outer(uu * uu, coef[2])
+        ii = tree_all.query_ball_point(0.5 * (curve[0] + curve[-1]), 0.5 * reach + r_cyl + reach * 0.1)
+        lat, j = cKDTree(curve).query(P_all[ii])
+        inside = (lat < r_cyl) & (j < len(uu) - 1)  # beyond the last sample: no information
+        t = np.sort(uu[j[inside]])
+        stop = np.flatnonzero(np.diff(np.r_[0.0, t]) > gap_max)
+        t = t[: stop[0]] if stop.size else t
+        t_end = float(t[-1]) if len(t) else 0.0
+        if t_end < 0.5 * step:
+            added.append(none[0])
+            lengths.append(none[1])
+            continue
+        k = np.arange(1, int(t_end / step) + 1) * step
+        if t_end - (k[-1] if len(k) else 0.0) > 0.25 * step:
+            k = np.r_[k, t_end]
+        new = coef[0] + np.outer(k, coef[1]) + np.outer(k * k, coef[2])
+        added.append(new if at_end else new[::-1])
+        lengths.append(t_end)
+    return added[0], added[1], lengths
 
 
 def extract_crease(
@@ -498,11 +666,17 @@ def extract_crease(
         ci = np.flatnonzero(cand)
         C, W = P[ci], sH[ci] - CANDIDATE_FRACTION * peak
         tree = cKDTree(C)
-        Nc = sign * Nrm[ci]
 
-        def up_of(p, tree=tree, Nc=Nc):
-            _, j = tree.query(p, k=min(8, len(Nc)))
-            return _unit(Nc[np.atleast_1d(j)].sum(0))
+        def up_of(p, sign=sign):
+            # the bisector of the fold: mean normal of the surface within half a support
+            # (both flanks); from all vertices, so that it holds near the sheet's ends too,
+            # where no trusted ridge candidates are left
+            j = tree_all.query_ball_point(p, 0.5 * rho)
+            if len(j) < 3:
+                _, j = tree_all.query(p, k=8)
+            v = sign * Nrm[np.atleast_1d(j)]
+            v = v[np.all(np.isfinite(v), axis=1)]
+            return _unit(v.sum(0)) if len(v) else np.full(3, np.nan)
 
         # seeds spread over the candidates (farthest-point sampling from the strongest);
         # cheap raw traces from all of them, refinement only for the most promising
@@ -526,16 +700,20 @@ def extract_crease(
             length = float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())
             raw.append((-abs(length - expected_length) if expected_length else length, tr))
         raw.sort(key=lambda x: -x[0])
-        for _, tr in raw[:N_REFINED]:
-            # refine on a dense resampling of the trace: vertices need several points per face
+        def sections(tr, up_of=up_of):
+            # cross-sections on a dense resampling of a trace: vertices need several per face
             n_dense = max(len(tr), int(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum() / step_dense) + 1)
             tr = resample(tr, n_dense)
-            pts, bends, rms = _refine(P, tree_all, tr, up_of, rho, spacing)
+            pts, bends, rms, _ = _refine(P, tree_all, tr, up_of, rho, spacing)
             ok = np.all(np.isfinite(pts), axis=1) & (bends >= MIN_FOLD_DEG)
             if ok.sum() >= 10:
                 # a cross-section through a junction fits a second fold with a line: its
                 # flanks fit badly and its apex is pulled off the crease
                 ok &= rms <= MAX_SECTION_RMS * float(np.nanmedian(rms[ok]))
+            return tr, pts, bends, rms, ok
+
+        for _, tr in raw[:N_REFINED]:
+            tr, pts, bends, rms, ok = sections(tr)
             if ok.sum() < 3:
                 fold = float(np.nanmedian(bends)) if np.any(np.isfinite(bends)) else math.nan
                 failures.append(fold)
@@ -544,6 +722,13 @@ def extract_crease(
             before, after = _extend(P, tree_all, kept, up_of, rho, spacing, max_steps, 0.5 * rho)
             full = _despike(np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))]),
                             spacing)
+            if (len(before) or len(after)) and len(full) >= 3:
+                # the extension steps half a support at a time: section the whole crease
+                # again as densely as the trace, now that it reaches the ends
+                tr2, pts2, bends2, rms2, ok2 = sections(full)
+                if ok2.sum() >= ok.sum():
+                    tr, bends, rms, ok = tr2, bends2, rms2, ok2
+                    full = _despike(pts2[ok2], spacing)
             length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())
             if _max_turn_deg(full, rho) > MAX_TRACE_TURN_DEG:
                 continue  # turned onto a transverse crease: not the central one
@@ -572,10 +757,17 @@ def extract_crease(
         return CreaseTrace(False, f"the crease found is not a smooth curve (points {rough:.2g} mm off "
                                   f"their local fit, > {MAX_ROUGHNESS:g} x the {rho:.2g} mm scale)",
                            trace=tr, fold_deg=fold, sign=sign)
+    pts = _smooth_along(pts, SMOOTH_SUPPORTS * rho)
+    head, tail, ends_mm = _to_ends(P, tree_all, pts, rho, spacing, step_dense)
+    pts = np.vstack([head, pts, tail])
     warnings = []
+    if max(ends_mm) > 0.5 * rho:
+        warnings.append(f"the crease was continued straight to the surface's ends by {ends_mm[0]:.1f} and "
+                        f"{ends_mm[1]:.1f} mm (no cross-section fitted there)")
     if ok.mean() < 0.8:
         warnings.append(f"{(~ok).sum()} of {len(ok)} crease cross-sections were dropped (holes, junctions)")
     if expected_length and abs(length - expected_length) > 0.25 * expected_length:
         warnings.append(f"crease length {length:.1f} mm differs from (N+1) w = {expected_length:.1f} mm")
     up = _unit(np.mean([up_of(p) for p in pts], axis=0))
-    return CreaseTrace(True, "ok", pts, tr, up, fold, float(np.nanmedian(rms[ok])), sign, tuple(warnings))
+    return CreaseTrace(True, "ok", pts, tr, up, fold, float(np.nanmedian(rms[ok])), sign, tuple(warnings),
+                       tuple(ends_mm))

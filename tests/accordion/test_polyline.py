@@ -87,3 +87,23 @@ def test_too_few_points_raise():
 def test_kappa_bad_args():
     with pytest.raises(ValueError):
         kappa_discrete([0.1], 0, 1.0)
+
+
+def test_even_sampling_weights_every_length_alike():
+    """Two straight pieces of 10 and 20 mm, sampled by 200 and by 3 points: the evenly
+    resampled points are equally spaced, keep both ends, lie on the pieces, and their mean
+    is the polyline's length-weighted centroid (analytic), which the raw points miss."""
+    from accordion.polyline import even_sampling
+
+    a = np.column_stack([np.linspace(0, 10, 200, endpoint=False), np.zeros(200)])
+    b = np.column_stack([np.full(3, 10.0), np.linspace(0, 20, 3)])
+    P = np.vstack([a, b])
+    E = even_sampling(P)
+    step = np.linalg.norm(np.diff(E, axis=0), axis=1)
+    # equal in arc length; only the step across the corner is a shorter chord
+    assert (np.abs(step - np.median(step)) > 1e-9 * np.median(step)).sum() <= 1
+    assert np.allclose(E[0], P[0]) and np.allclose(E[-1], P[-1])
+    assert np.all((np.abs(E[:, 1]) < 1e-12) | (np.abs(E[:, 0] - 10) < 1e-12))
+    centroid = (10 * np.array([5.0, 0.0]) + 20 * np.array([10.0, 10.0])) / 30
+    assert np.allclose(E.mean(axis=0), centroid, atol=0.05)  # discretisation: ~step / 2
+    assert np.linalg.norm(P.mean(axis=0) - centroid) > 3.0

@@ -62,9 +62,13 @@ def _analyze(state, tmp_path, capsys, seed):
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])
 def test_analyze_scan_of_a_simulated_state_is_near_or_refuses(state, tmp_path, capsys, seed):
-    """Never a wrong crease: before the checks, seeds 2 and 4 printed R = 14-22 mm for
-    88 mm (a path turning onto a transverse crease).  Measured now: seeds 1-3 R +5.5 to
-    +6.3 %, crease within 1.6 mm; seed 4 refused."""
+    """Never a wrong crease: before the crease checks, seeds 2 and 4 printed R = 14-22 mm
+    for 88 mm (a path turning onto a transverse crease); with the flank-line apex alone R
+    came out 5.5-6.3% high.  Measured now (apex from the points next to it, even sampling,
+    ends reached): seeds 1-3 R within 0.5%, crease median 0.06-0.09 mm, max 0.38-0.49 mm
+    (at the junctions); seed 4 refused (crease found too short).  The bounds below are the
+    issue's 2% for R and, for the crease, what holds with margin (the 0.3 mm max is the
+    xfail test below)."""
     from scipy.spatial import cKDTree
 
     A, code, r = _analyze(state, tmp_path, capsys, seed)
@@ -72,18 +76,19 @@ def test_analyze_scan_of_a_simulated_state_is_near_or_refuses(state, tmp_path, c
     if code == 3:
         assert "crease" in r["error"]
         return
-    assert r["R_mm"] == pytest.approx(A.R, rel=0.10)
-    d = cKDTree(A.crease).query(np.asarray(r["crease_points"]))[0]
-    assert d.max() < 2.0
+    assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
+    d = cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0]
+    assert np.median(d) < 0.15
+    assert d.max() < 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states the flank-line apex is "
-                   "pulled off the ridge where the faces bend near the crease and at the junctions "
-                   "(R +6%, crease up to 1.6 mm off); the idealised generator meets the targets")
+@pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states the crease points next to "
+                   "the junctions (transverse creases as sharp as the central one) stray 0.3-0.75 mm from the "
+                   "true crease (median 0.08 mm, R within 1%: benchmarks/results/scan_crease.md)")
 def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_path, capsys):
     from scipy.spatial import cKDTree
 
     A, code, r = _analyze(state, tmp_path, capsys, 1)
     assert code == 0
     assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
-    assert cKDTree(A.crease).query(np.asarray(r["crease_points"]))[0].max() < 0.3
+    assert cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0].max() < 0.3
