@@ -9,6 +9,7 @@ Eq. 1.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -148,6 +149,7 @@ def measure_crease(
     robust: str | None = None,
     detect: bool = True,
     seed: int = 0,
+    correlation_length: float | None = None,
 ) -> CreaseMeasurement:
     """Measure R, curvature, vertices and Eq. 1 on an ordered crease curve.
 
@@ -170,6 +172,11 @@ def measure_crease(
     detect : bool
         Detect vertices (set False for a smooth curve).
     seed : int
+    correlation_length : float, optional
+        Arc length (input units) over which the errors of neighbouring points are
+        correlated: a smoothed or resampled curve holds fewer independent points than
+        points.  The curvature's standard error (and so both intervals) is widened by
+        sqrt(n x correlation_length / length), at least 1.  Default: independent points.
 
     Returns
     -------
@@ -217,6 +224,11 @@ def measure_crease(
     fit = fit_circle(U, robust=robust, seed=seed)
     if not fit:
         return CreaseMeasurement(False, f"circle fit failed: {fit.message}", fit, plane=plane, points_2d=U)
+    if correlation_length:
+        length = float(np.linalg.norm(np.diff(U, axis=0), axis=1).sum())
+        if length > 0:
+            factor = math.sqrt(max(1.0, len(U) * float(correlation_length) / length))
+            fit = dataclasses.replace(fit, k_std=fit.k_std * factor)
     warnings.extend(fit.warnings)
     if t2 is None:
         t2 = fit.normal * (1.0 if fit.k >= 0 else -1.0)

@@ -190,7 +190,10 @@ def _handler(args, out) -> dict:
         # the paper's R is the best-fit arc to the crease *curve*: every mm of it weighs the
         # same, so the fit sees the polyline resampled evenly (cross-sections dropped at
         # junctions and holes would otherwise under-weight those stretches)
-        m = measure_crease(even_sampling(crease.points), N=args.N, w=args.w_mm, towards=-crease.up)
+        # (the crease points are smoothed along the crease over a support and the even
+        # sampling adds more: independent errors only about one per support)
+        m = measure_crease(even_sampling(crease.points), N=args.N, w=args.w_mm, towards=-crease.up,
+                           correlation_length=crease.scale_mm)
         if not m:
             raise AnalysisError(f"the crease could not be measured: {m.message}")
         warnings.extend(m.warnings)

@@ -120,6 +120,9 @@ class CreaseTrace:
     extrapolated_mm : (2,) tuple of float
         Length of straight continuation added at the first and the last end (no
         cross-section fits there: the sheet's end cuts the flanks).
+    scale_mm : float
+        The trace and cross-section scale (the median APSS support, at least
+        ``MIN_SCALE_SPACINGS`` spacings): the points' errors are correlated over it.
     """
 
     success: bool
@@ -132,6 +135,7 @@ class CreaseTrace:
     sign: int = 0
     warnings: tuple = ()
     extrapolated_mm: tuple = (0.0, 0.0)
+    scale_mm: float = math.nan
 
     def __bool__(self) -> bool:
         return bool(self.success)
@@ -770,4 +774,4 @@ def extract_crease(
         warnings.append(f"crease length {length:.1f} mm differs from (N+1) w = {expected_length:.1f} mm")
     up = _unit(np.mean([up_of(p) for p in pts], axis=0))
     return CreaseTrace(True, "ok", pts, tr, up, fold, float(np.nanmedian(rms[ok])), sign, tuple(warnings),
-                       tuple(ends_mm))
+                       tuple(ends_mm), rho)

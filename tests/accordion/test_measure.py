@@ -73,3 +73,23 @@ def test_straight_crease_reports_null_R():
     assert d["R_mm"] is None and abs(d["curvature_per_mm"]) < 1e-12
     curved = measure_crease(kinked_crease(9, 20.0, 0.1).points, N=9, w=20.0)
     assert not curved.straight and curved.to_dict("mm")["R_mm"] > 0
+
+
+def test_correlated_points_widen_the_interval_not_the_estimate():
+    """The same arc given as 50 independent points and as those points resampled 10x
+    (correlation length = the original spacing): without the correction the resampled
+    interval is ~sqrt(10) too narrow; with it, it matches the independent one."""
+    from accordion.polyline import resample
+
+    rng = np.random.default_rng(3)
+    th = np.linspace(0, 1.0, 50)
+    P = 100.0 * np.column_stack([np.cos(th), np.sin(th)]) + rng.normal(0, 0.2, (50, 2))
+    ref = measure_crease(P, detect=False)
+    Q = resample(P, 500)
+    step = float(np.linalg.norm(np.diff(P, axis=0), axis=1).mean())
+    naive = measure_crease(Q, detect=False)
+    fixed = measure_crease(Q, detect=False, correlation_length=step)
+    width = lambda m: m.curvature_ci95[1] - m.curvature_ci95[0]  # noqa: E731
+    assert fixed.curvature == pytest.approx(naive.curvature, rel=1e-12)
+    assert width(naive) < 0.6 * width(ref)
+    assert width(fixed) == pytest.approx(width(ref), rel=0.35)

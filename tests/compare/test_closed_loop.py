@@ -46,3 +46,32 @@ def test_fit_psi0_recovers_the_rest_angle_from_a_photo(tmp_path, capsys):
     lo_ci, hi_ci = r["psi0_eff_ci95_deg"]
     assert lo_ci <= r["psi0_eff_deg"] <= hi_ci
     assert (tmp_path / "rep" / "psi0_fit.png").is_file()
+
+
+def test_fit_psi0_recovers_the_rest_angle_from_a_scan(tmp_path, capsys):
+    """The scan half of the loop: the same state sampled as a structured-light scan (0.6 mm
+    grid, 0.1 mm noise, holes, outliers, random pose), analysed by analyze-scan inside
+    compare-accordion, Psi0 fitted against simulations of the same pattern.  Measured:
+    analyze-scan's R is within 0.5% of the simulation's on this seed
+    (benchmarks/results/scan_crease.md); the regime half of the loop is not closed (the
+    scan's regime is not measured: null)."""
+    import numpy as np
+    import trimesh
+
+    from scan.synthetic import scan_of_state
+
+    pat = Pattern.from_mm_deg(5, 30.0, 14.3, psi0_deg=PSI_TRUE)
+    sim = run_simulation(pat, "medium", h_mm=H_MM)
+    assert sim is not None
+    A = scan_of_state(sim.vertices, sim.faces, sim.rest_vertices, sim.crease, 5, 14.3, 30.0,
+                      spacing=0.6, noise=0.1, rng=np.random.default_rng(1))
+    path = tmp_path / "loop.ply"
+    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
+    code = main([str(path), "--N", "5", "--l-mm", "30", "--w-mm", "14.3", "--h-mm", str(H_MM),
+                 "--fit-psi0", "--psi0-range", "80,175", "--json", "--quiet"])
+    o, e = capsys.readouterr()
+    assert code == 0, e
+    r = json.loads(o)
+    assert r["psi0_eff_deg"] == pytest.approx(PSI_TRUE, abs=3.0)
+    lo_ci, hi_ci = r["psi0_eff_ci95_deg"]
+    assert lo_ci <= r["psi0_eff_deg"] <= hi_ci
