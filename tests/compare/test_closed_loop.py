@@ -21,6 +21,20 @@ from photo.synthetic import Scene, SideCamera, render_side_photo, side_pose
 
 H_MM = 14.3 / 1.5
 PSI_TRUE = 120.0
+PATTERN_ARGS = ["--N", "5", "--l-mm", "30", "--w-mm", "14.3", "--h-mm", str(H_MM)]
+
+
+def fit_psi0(experiment, capsys, extra=()):
+    """compare-accordion --fit-psi0 on one experiment; asserts the issue's 3 deg."""
+    code = main([str(experiment), *PATTERN_ARGS, "--fit-psi0", "--psi0-range", "80,175", "--json", "--quiet",
+                 *extra])
+    o, e = capsys.readouterr()
+    assert code == 0, e
+    r = json.loads(o)
+    assert r["psi0_eff_deg"] == pytest.approx(PSI_TRUE, abs=3.0)
+    lo_ci, hi_ci = r["psi0_eff_ci95_deg"]
+    assert lo_ci <= r["psi0_eff_deg"] <= hi_ci
+    return r
 
 
 def test_fit_psi0_recovers_the_rest_angle_from_a_photo(tmp_path, capsys):
@@ -36,15 +50,7 @@ def test_fit_psi0_recovers_the_rest_angle_from_a_photo(tmp_path, capsys):
     img, _ = render_side_photo(V, sim.faces, densify(C, 20), m.to_input_frame(m.vertices_2d), cam, Scene(seed=5))
     photo = tmp_path / "loop.png"
     cv2.imwrite(str(photo), img)
-    code = main([str(photo), "--N", "5", "--l-mm", "30", "--w-mm", "14.3", "--px-per-mm", str(ppm),
-                 "--h-mm", str(H_MM), "--fit-psi0", "--psi0-range", "80,175", "--json", "--quiet",
-                 "--out", str(tmp_path / "rep")])
-    o, e = capsys.readouterr()
-    assert code == 0, e
-    r = json.loads(o)
-    assert r["psi0_eff_deg"] == pytest.approx(PSI_TRUE, abs=3.0)
-    lo_ci, hi_ci = r["psi0_eff_ci95_deg"]
-    assert lo_ci <= r["psi0_eff_deg"] <= hi_ci
+    fit_psi0(photo, capsys, ["--px-per-mm", str(ppm), "--out", str(tmp_path / "rep")])
     assert (tmp_path / "rep" / "psi0_fit.png").is_file()
 
 
@@ -67,11 +73,4 @@ def test_fit_psi0_recovers_the_rest_angle_from_a_scan(tmp_path, capsys):
                       spacing=0.6, noise=0.1, rng=np.random.default_rng(1))
     path = tmp_path / "loop.ply"
     trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
-    code = main([str(path), "--N", "5", "--l-mm", "30", "--w-mm", "14.3", "--h-mm", str(H_MM),
-                 "--fit-psi0", "--psi0-range", "80,175", "--json", "--quiet"])
-    o, e = capsys.readouterr()
-    assert code == 0, e
-    r = json.loads(o)
-    assert r["psi0_eff_deg"] == pytest.approx(PSI_TRUE, abs=3.0)
-    lo_ci, hi_ci = r["psi0_eff_ci95_deg"]
-    assert lo_ci <= r["psi0_eff_deg"] <= hi_ci
+    fit_psi0(path, capsys)
