@@ -765,7 +765,7 @@ def extract_crease(
     head, tail, ends_mm = _to_ends(P, tree_all, pts, rho, spacing, step_dense)
     pts = np.vstack([head, pts, tail])
     warnings = []
-    if max(ends_mm) > 0.5 * rho:
+    if max(ends_mm) > rho:
         warnings.append(f"the crease was continued straight to the surface's ends by {ends_mm[0]:.1f} and "
                         f"{ends_mm[1]:.1f} mm (no cross-section fitted there)")
     if ok.mean() < 0.8:
