@@ -363,21 +363,28 @@ def _kink_search(a, b, centre, reach, win, step):
 
     Returns (a0, b0, rms, standard error of a0) or None when no trial is a ridge."""
     grid = np.arange(centre - reach, centre + reach + 0.5 * step, step)
-    scores = np.full(len(grid), np.inf)
-    fits = [None] * len(grid)
-    for i, a0 in enumerate(grid):
-        m = np.abs(a - a0) < win
-        d = a[m] - a0
-        if (d > 0).sum() < 4 or (d < 0).sum() < 4:
-            continue
-        A = np.column_stack([np.ones(m.sum()), np.maximum(d, 0.0), np.minimum(d, 0.0)])
-        y = b[m]
-        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-        r = y - A @ coef
-        if not (coef[1] < 0 < coef[2]):  # not a ridge here
-            continue
-        scores[i] = float(r @ r) / (len(r) - 3)
-        fits[i] = (coef, (A[:, 1] > 0).sum(), (A[:, 2] < 0).sum())
+    # every trial at once through the 3x3 normal equations (the two hinge columns are
+    # disjoint, so their cross term is zero); b is centred for the residual sums
+    y = b - b.mean()
+    D = a[None, :] - grid[:, None]
+    M = np.abs(D) < win
+    P = np.where(M, np.maximum(D, 0.0), 0.0)
+    Q = np.where(M, np.minimum(D, 0.0), 0.0)
+    n = M.sum(1).astype(float)
+    n_r = (M & (D > 0)).sum(1)
+    n_l = (M & (D < 0)).sum(1)
+    Sp, Sq = P.sum(1), Q.sum(1)
+    G = np.zeros((len(grid), 3, 3))
+    G[:, 0, 0], G[:, 0, 1], G[:, 0, 2] = n, Sp, Sq
+    G[:, 1, 0], G[:, 1, 1] = Sp, (P * P).sum(1)
+    G[:, 2, 0], G[:, 2, 2] = Sq, (Q * Q).sum(1)
+    rhs = np.stack([M @ y, P @ y, Q @ y], axis=1)
+    usable = (n_r >= 4) & (n_l >= 4)
+    G[~usable] = np.eye(3)
+    coefs = np.linalg.solve(G, rhs[:, :, None])[:, :, 0]
+    rss = np.maximum(M @ (y * y) - np.sum(coefs * rhs, axis=1), 0.0)
+    ridge = usable & (coefs[:, 1] < 0) & (coefs[:, 2] > 0)
+    scores = np.where(ridge, rss / np.maximum(n - 3, 1), np.inf)
     if not np.isfinite(scores).any():
         return None
     i = int(np.argmin(scores))
@@ -386,10 +393,10 @@ def _kink_search(a, b, centre, reach, win, step):
         den = scores[i - 1] - 2 * scores[i] + scores[i + 1]
         if den > 0:
             a0 += 0.5 * step * float(np.clip((scores[i - 1] - scores[i + 1]) / den, -1.0, 1.0))
-    coef, n_r, n_l = fits[i]
-    b0 = float(coef[0] + (coef[1] if a0 > grid[i] else coef[2]) * (a0 - grid[i]))
+    coef = coefs[i]
+    b0 = float(coef[0] + b.mean() + (coef[1] if a0 > grid[i] else coef[2]) * (a0 - grid[i]))
     rms = math.sqrt(scores[i])
-    se = 2.0 * rms * math.sqrt(1.0 / max(n_r, 1) + 1.0 / max(n_l, 1)) / float(coef[2] - coef[1])
+    se = 2.0 * rms * math.sqrt(1.0 / max(n_r[i], 1) + 1.0 / max(n_l[i], 1)) / float(coef[2] - coef[1])
     return a0, b0, rms, se
 
 
