@@ -401,8 +401,10 @@ def _kink_search(a, b, centre, reach, win, step):
 
 
 def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
-    """Apex of the fold at p: intersection of line fits to the two flanks in the slab across
-    tangent t.  Returns (apex or None, bend in degrees, rms of the fits)."""
+    """Apex of the fold at p in the slab across tangent t: the hinge fit next to the apex
+    (:func:`_kink_search`), or the intersection of line fits to the whole flanks where the
+    two agree.  Returns (apex or None, bend in degrees, rms of the flank line fits, rms of
+    the hinge fit)."""
     slab = max(1.5 * spacing, 0.05 * rho)
     a_in = 2.0 * spacing
     up = _unit(up - (up @ t) * t)
