@@ -483,6 +483,12 @@ def _refine(P_all, tree_all, trace, up_of, rho, spacing):
     return out, bends, rms, local
 
 
+def _quadratic_at(s, pts, j, s0):
+    """Value at arc length s0 of the least-squares quadratic (in arc length s) through pts[j]."""
+    A = np.column_stack([np.ones(len(j)), s[j] - s0, (s[j] - s0) ** 2])
+    return np.linalg.lstsq(A, pts[j], rcond=None)[0][0]
+
+
 def _local_residuals(pts, half=5):
     """Distance of each point from a quadratic (in arc length) through its 2 * half neighbours."""
     n = len(pts)
@@ -495,9 +501,7 @@ def _local_residuals(pts, half=5):
         if hi - lo < 2 * half + 1:  # ends: a one-sided window of the same size
             lo, hi = (0, 2 * half + 1) if lo == 0 else (n - 2 * half - 1, n)
         j = np.array([k for k in range(lo, hi) if k != i])
-        A = np.column_stack([np.ones(len(j)), s[j] - s[i], (s[j] - s[i]) ** 2])
-        coef = np.linalg.lstsq(A, pts[j], rcond=None)[0]
-        res[i] = np.linalg.norm(pts[i] - coef[0])
+        res[i] = np.linalg.norm(pts[i] - _quadratic_at(s, pts, j, s[i]))
     return res
 
 
@@ -514,8 +518,7 @@ def _smooth_along(pts, half_width):
     for i in range(n):
         j = np.flatnonzero(np.abs(s - s[i]) <= half_width)
         if len(j) >= 4:
-            A = np.column_stack([np.ones(len(j)), s[j] - s[i], (s[j] - s[i]) ** 2])
-            out[i] = np.linalg.lstsq(A, pts[j], rcond=None)[0][0]
+            out[i] = _quadratic_at(s, pts, j, s[i])
     return out
 
 
