@@ -16,6 +16,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -49,7 +50,7 @@ def run():
                                  "--fit-psi0", "--psi0-range", "80,175", "--json", "--quiet"])
                 r = json.loads(buf.getvalue())
                 rows.append((psi, seed, code, r, A.R, time.perf_counter() - t))
-                print(rows[-1][:3], r.get("psi0_eff_deg"), flush=True)
+                print(rows[-1][:3], r.get("psi0_eff_deg"), file=sys.stderr, flush=True)
     lines = ["# Closed loop through a scan (issue 7)", "", "`python benchmarks/compare_closed_loop.py`; "
              "pattern N = 5, l = 30, w = 14.3 mm, h = w/1.5.", "",
              "| Psi0 true | seed | exit | R_exp / R_true - 1 | Psi0_eff (deg) | 95% interval | error (deg) "

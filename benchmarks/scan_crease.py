@@ -24,6 +24,7 @@ import argparse
 import contextlib
 import io
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -103,7 +104,7 @@ def main_(argv=None):
                                   spacing=0.6, noise=0.1, rng=np.random.default_rng(seed))
                 code, r, dt = analyse(A.vertices, A.faces, N, w, l, tmp)
                 rows.append({"seed": seed, **score(code, r, densify(A.crease, 50), A.R, dt)})
-                print(f"state N={N} l={l} w={w} psi0={psi} seed {seed}: {rows[-1]}", flush=True)
+                print(f"state N={N} l={l} w={w} psi0={psi} seed {seed}: {rows[-1]}", file=sys.stderr, flush=True)
             results["states"].append({"N": N, "l_mm": l, "w_mm": w, "psi0_deg": psi, "R_true_mm": A.R,
                                       "rows": rows, "summary": summary(rows)})
         for k, kw in enumerate(IDEAL):
@@ -112,7 +113,7 @@ def main_(argv=None):
                 A = accordion_scan(rng=np.random.default_rng(100 * k + seed), **kw)
                 code, r, dt = analyse(A.vertices, A.faces, A.N, A.w, A.l, tmp)
                 rows.append({"seed": 100 * k + seed, **score(code, r, A.crease, A.R, dt)})
-                print(f"ideal {kw} seed {100 * k + seed}: {rows[-1]}", flush=True)
+                print(f"ideal {kw} seed {100 * k + seed}: {rows[-1]}", file=sys.stderr, flush=True)
             results["ideal"].append({"params": kw, "rows": rows, "summary": summary(rows)})
     OUT.mkdir(exist_ok=True)
     (OUT / "scan_crease.json").write_text(json.dumps(results, indent=1))
