@@ -287,6 +287,9 @@ def _single(args, out) -> dict:
     result["psi0_eff_deg"] = None
     result["psi0_eff_ci95_deg"] = None
     result["psi0_fit"] = None
+    result["regime_sim_at_psi0_eff"] = None
+    result["regime_sim_at_psi0_eff_from_deg"] = None
+    result["regimes_agree_at_psi0_eff"] = None
     if args.fit_psi0:
         from .psi0 import fit_psi0
 
@@ -295,12 +298,15 @@ def _single(args, out) -> dict:
         k_ci = exp.get("curvature_per_mm_ci95")
 
         store = _SweepStore(args.db, pattern, args.resolution, args.h_mm) if args.db is not None else None
+        regimes = store.regimes if store is not None else {}  # Psi0 -> regime of each simulation
 
         def k_sim(psi):
             log.info("  psi0 = %.3f deg", psi)
             if store is not None:
                 return store.simulate(psi)
             s = run_simulation(pattern.replace(psi0=math.radians(psi)), args.resolution, h_mm=args.h_mm)
+            if s is not None:
+                regimes[float(psi)] = s.summary.get("regime")
             return math.nan if s is None else curvature_of(s.summary)
 
         try:
@@ -318,6 +324,14 @@ def _single(args, out) -> dict:
             raise AnalysisError(fit.message, result=result)
         result["psi0_eff_deg"] = fit.psi0_deg
         result["psi0_eff_ci95_deg"] = list(fit.psi0_ci95_deg)
+        # the regime of the simulation nearest the effective rest angle (the root finder
+        # evaluates next to it): the one to hold the experiment's regime against
+        if regimes:
+            near = min(regimes, key=lambda p: abs(p - fit.psi0_deg))
+            result["regime_sim_at_psi0_eff"] = regimes[near]
+            result["regime_sim_at_psi0_eff_from_deg"] = near
+            result["regimes_agree_at_psi0_eff"] = (None if regimes[near] is None or exp.get("regime") is None
+                                                   else regimes[near] == exp.get("regime"))
     if out.root is not None:
         from .figures import write_report
 
@@ -342,6 +356,7 @@ class _SweepStore:
                                "h_mm": h_mm, "holes": False})
         self.reused = 0
         self.ran = 0
+        self.regimes = {}
 
     def _same(self, params: dict) -> bool:
         return all(params.get(k) == v for k, v in self.base.items() if k != "psi0_deg")
@@ -355,6 +370,7 @@ class _SweepStore:
             k = (rec["result"] or {}).get("curvature_per_mm")
             if self._same(rec["params"]) and k is not None:
                 out[float(rec["params"]["psi0_deg"])] = float(k)
+                self.regimes[float(rec["params"]["psi0_deg"])] = rec["result"].get("regime")
         self.reused = len(out)
         return out
 
@@ -365,6 +381,8 @@ class _SweepStore:
         store(self.con, rec)
         self.ran += 1
         k = (rec["result"] or {}).get("curvature_per_mm") if rec["status"] == "ok" else None
+        if k is not None:
+            self.regimes[float(psi_deg)] = rec["result"].get("regime")
         return math.nan if k is None else float(k)
 
     def close(self) -> None:

@@ -28,6 +28,9 @@ NUMBER_ROWS = [
     ("regimes agree", "regimes_agree"),
     ("effective rest angle (deg)", "psi0_eff_deg"), ("effective rest angle 95% interval (deg)",
                                                      "psi0_eff_ci95_deg"),
+    ("regime, simulation at the effective rest angle", "regime_sim_at_psi0_eff"),
+    ("  (simulated at Psi0, deg)", "regime_sim_at_psi0_eff_from_deg"),
+    ("regimes agree at the effective rest angle", "regimes_agree_at_psi0_eff"),
     ("scan alignment rms (mm)", "alignment_rms_mm"),
 ]
 

@@ -54,6 +54,10 @@ def _stats(H, trusted):
 #: 2 asin(w / 2R) = 60 deg means R = w, far beyond any accordion the paper made or
 #: simulated; a path that turns onto a transverse crease turns by about 90 deg.
 MAX_TURN_DEG = 60.0
+#: With the pattern known, a crease traced only in part is refused when its untraced
+#: ends could move R by more than this (estimated with this safety factor).
+MAX_COVERAGE_BIAS = 0.015
+COVERAGE_SAFETY = 1.5
 
 
 def _check_arc(d: dict, crease, w_mm) -> None:
@@ -87,6 +91,52 @@ def _check_arc(d: dict, crease, w_mm) -> None:
             f"the crease found is not an arc: it deviates from its circle by {rms:.2g} mm rms, more than "
             f"{allowed:.2g} mm (one segment's sagitta plus 3x the point scatter); a transverse crease or a "
             "facet ridge was probably followed, or the sheet is buckled"
+        )
+
+
+def _check_coverage(crease, L, R, N, w, towards, corr):
+    """Refuse a crease traced only in part when its missing ends would move R (exit 3).
+
+    The paper's R is the best arc to the whole crease, and simulated and real creases
+    curve more near their ends: on simulated states, leaving 4% of the crease out moves R
+    by 0.3-2.3%, 14% by up to 10% (``docs/scan_accuracy.md``).  How much depends on the
+    sheet, so it is measured on the crease found: R again with another 2% trimmed from
+    each end gives dR per unit of missing length; with ``COVERAGE_SAFETY`` times that
+    over the length missing the bias must stay below ``MAX_COVERAGE_BIAS``.  Returns a
+    warning (or None) when R is kept while more than 2% is missing."""
+    from accordion.measure import measure_crease
+    from accordion.polyline import even_sampling
+
+    pts = np.asarray(crease.points, float)
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    length = float(seg.sum())
+    missing = 1.0 - length / L
+    if missing <= 0.02 or not np.isfinite(R):
+        return None
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    cut = 0.02 * L
+    keep = (s >= cut) & (s <= length - cut)
+    m = measure_crease(even_sampling(pts[keep]), N=None, w=None, towards=towards, correlation_length=corr)
+    sens = abs(m.R / R - 1.0) / (2 * cut / L) if m and np.isfinite(m.R) else math.inf
+    bias = COVERAGE_SAFETY * sens * missing
+    if bias > MAX_COVERAGE_BIAS:
+        raise AnalysisError(
+            f"the crease found covers {length:.1f} mm of (N+1) w = {L:.1f} mm ({100 * length / L:.0f}%), and its "
+            f"R moves by {100 * sens * 0.01:.2g}% per % of crease left out: the ends not traced could move R by "
+            f"~{100 * bias:.2g}% (more than {100 * MAX_COVERAGE_BIAS:g}%); if --N and --w-mm are right, try a smaller "
+            "--filter-scale"
+        )
+    return (f"the crease found covers {100 * length / L:.0f}% of (N+1) w; its R moves by {100 * sens * 0.01:.2g}% "
+            f"per % left out, so the untraced ends are estimated to move R by < {100 * bias:.2g}%")
+
+
+def _check_junctions(ev, N):
+    """Refuse a crease along which fewer than half the junctions show a transverse fold:
+    it is not the central crease (exit 3)."""
+    if ev["n_junction_folds"] < 0.5 * N:
+        raise AnalysisError(
+            f"only {ev['n_junction_folds']} of the N = {N} junctions along the crease found show a "
+            "transverse crease's fold: the ridge followed is probably not the central crease"
         )
 
 
@@ -167,6 +217,7 @@ def _handler(args, out) -> dict:
             "trusted_fraction": frac,
         },
         "regime": None,
+        "regime_evidence": None,
         "n_scans": len(args.mesh),
         "registration": registration,
         "warnings": warnings,
@@ -199,6 +250,10 @@ def _handler(args, out) -> dict:
         warnings.extend(m.warnings)
         d = m.to_dict("mm")
         _check_arc(d, crease, args.w_mm)
+        if L is not None:
+            note = _check_coverage(crease, L, m.R, args.N, args.w_mm, -crease.up, crease.scale_mm)
+            if note:
+                warnings.append(note)
         d["n_crease_vertices"] = d.pop("n_vertices")
         result.update(d)
         result["plane_normal"] = m.plane.normal
@@ -208,8 +263,18 @@ def _handler(args, out) -> dict:
         result["crease_fit_rms_mm"] = crease.rms_mm
         if math.isfinite(m.R) and m.fit.arc_angle_deg < 1.0:
             warnings.append("nearly straight: quote curvature_per_mm and its interval, not R")
-        warnings.append("regime is not measured from scans yet (null); regime_predicted is the paper's "
-                        "l/w rule, not a measurement")
+        if args.N is not None and args.w_mm is not None:
+            from .regime import measure_regime
+
+            ev = measure_regime(scan.vertices, crease.points, args.N, args.w_mm)
+            _check_junctions(ev, args.N)
+            result["regime"] = ev["regime"]
+            result["regime_evidence"] = ev
+            if ev["regime"] is None:
+                warnings.append(f"regime not decided: {ev['basis']}")
+        else:
+            result["regime_evidence"] = None
+            warnings.append("regime not measured: it needs the pattern (--N and --w-mm)")
     if args.l_mm is not None and args.w_mm is not None:
         lw = args.l_mm / args.w_mm
         result["l_over_w"] = lw

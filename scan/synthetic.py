@@ -20,7 +20,7 @@ from accordion.synthetic import rotation_matrix
 
 from .surfaces import grid_faces
 
-__all__ = ["AccordionScan", "accordion_scan", "scan_of_state"]
+__all__ = ["AccordionScan", "accordion_scan", "scan_of_state", "ideal_twist_contrast", "buckle_free_edges"]
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,56 @@ def _polygon_frame(S, R, N, w):
     ld = (td - idd)[:, None]
     crease = (1 - ld) * Vtx[idd] + ld * Vtx[idd + 1]
     return C, Nc, crease, sd
+
+
+def _flanks(C, Nc, S, U, L, w, flank_deg, pleat):
+    """Points of the idealised sheet at (S along the ridge, U across it) from the ridge
+    points C and their inward normals Nc: flanks at ``flank_deg`` below the ridge's
+    tangent plane, pleated by a triangle wave in S whose amplitude grows as pleat * U."""
+    a = math.radians(flank_deg)
+    au = np.abs(U)
+    X = C + (np.sign(U) * math.cos(a) * au)[:, None] * np.array([1.0, 0.0, 0.0]) + (math.sin(a) * au)[:, None] * Nc
+    return X + (pleat * U * _tri((S + L / 2) / w))[:, None] * Nc
+
+
+def _arc_frame(S, R):
+    """Ridge points and inward normals on the circle of radius R (centre (0, 0, -R))."""
+    phi = np.asarray(S, float) / R
+    C = np.column_stack([np.zeros_like(phi), R * np.sin(phi), R * np.cos(phi) - R])
+    Nc = np.column_stack([np.zeros_like(phi), -np.sin(phi), -np.cos(phi)])  # towards the centre
+    return C, Nc
+
+
+def ideal_twist_contrast(R: float = 60.0, N: int = 9, w: float = 10.0, l: float = 30.0, *,
+                         flank_deg: float = 30.0, pleat: float = 0.09) -> float:
+    """The exact twist contrast (:func:`accordion.regime.twist_contrast`) of
+    :func:`accordion_scan`'s surface (circular ridge): the chord between the transverse
+    creases bounding the face S = -w..0 (next to the middle one for odd N) at distance d
+    across the ridge, from the surface's formula, against d = 0..l."""
+    from accordion.regime import rotation_profile, twist_contrast
+
+    L = (N + 1) * w
+    d = np.linspace(0.0, l, 601)
+    ends = []
+    for s0 in (-w, 0.0):
+        S = np.full_like(d, s0)
+        C, Nc = _arc_frame(S, R)
+        ends.append(_flanks(C, Nc, S, d, L, w, flank_deg, pleat))
+    return twist_contrast([(d, rotation_profile(ends[1] - ends[0]))], w)
+
+
+def buckle_free_edges(A: AccordionScan, amplitude: float = 8.0, waves: float = 1.5) -> AccordionScan:
+    """A copy of an unposed :func:`accordion_scan` whose outer halves are waved out of
+    plane along the sheet (regime III by construction): x += amplitude f sin(2 pi waves
+    y / L), f rising as ((|x| - x0) / (x1 - x0))^2 from 0 at 0.4 of the half-width x1 to 1
+    at the free edges.  The crease is left in place."""
+    V = np.array(A.vertices, float)
+    x, y = V[:, 0], V[:, 1]
+    x1 = float(np.abs(x).max())
+    x0 = 0.4 * x1
+    f = np.clip((np.abs(x) - x0) / (x1 - x0), 0, 1) ** 2
+    V[:, 0] += amplitude * f * np.sin(2 * np.pi * waves * y / ((A.N + 1) * A.w))
+    return AccordionScan(V, A.faces, A.crease, A.R, A.is_outlier, A.towards, A.N, A.w, A.l)
 
 
 def accordion_scan(
@@ -149,14 +199,8 @@ def accordion_scan(
     if polygonal:
         C, Nc, crease, s_dense = _polygon_frame(S, R, N, w)
     else:
-        phi = S / R
-        C = np.column_stack([np.zeros_like(S), R * np.sin(phi), R * np.cos(phi) - R])
-        Nc = np.column_stack([np.zeros_like(S), -np.sin(phi), -np.cos(phi)])  # towards the centre
-    a = math.radians(flank_deg)
-    ex = np.array([1.0, 0.0, 0.0])
-    au = np.abs(U)
-    X = C + (np.sign(U) * math.cos(a) * au)[:, None] * ex + (math.sin(a) * au)[:, None] * Nc
-    X += (pleat * U * _tri((S + L / 2) / w))[:, None] * Nc
+        C, Nc = _arc_frame(S, R)
+    X = _flanks(C, Nc, S, U, L, w, flank_deg, pleat)
     F = grid_faces(ns, nu)
     if noise > 0:
         X = X + noise * rng.standard_normal(X.shape)

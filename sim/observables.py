@@ -130,14 +130,20 @@ def twist_profile(result) -> dict:
     Returns
     -------
     dict with ``s_mm`` (mid points, distance to the vertex along the crease) and
-    ``eta_left``, ``eta_right`` (dimensionless; w dphi/ds with dphi in radians), or
-    None values when the face has fewer than two cells across.
+    ``eta_left``, ``eta_right`` (dimensionless; w dphi/ds with dphi in radians), and the
+    profiles they come from: ``r_left_mm``, ``r_right_mm`` (the mesh columns' distances to
+    the central crease) with ``phi_left_rad``, ``phi_right_rad`` (rotation of the across-face
+    direction, :func:`accordion.regime.rotation_profile`); None values when the face has
+    fewer than two cells across.
     """
+    from accordion.regime import rotation_profile
+
     mesh, x, p = result.mesh, result.x, result.pattern
     m = (p.N + 1) // 2
     j_hi = int(np.argmin(np.abs(mesh.ys - m * p.w)))
     j_lo = int(np.argmin(np.abs(mesh.ys - (m - 1) * p.w)))
-    out = {"s_mm": None, "eta_left": None, "eta_right": None}
+    out = {"s_mm": None, "eta_left": None, "eta_right": None, "r_left_mm": None, "r_right_mm": None,
+           "phi_left_rad": None, "phi_right_rad": None}
     i0 = int(np.argmin(np.abs(mesh.xs)))
     used = mesh.in_faces
     k0 = 0
@@ -149,10 +155,12 @@ def twist_profile(result) -> dict:
         if len(cols) < 2:
             continue
         d = np.array([x[mesh.corner(i, j_hi)] - x[mesh.corner(i, j_lo)] for i in cols])
-        d /= np.linalg.norm(d, axis=1, keepdims=True)
-        ang = np.arccos(np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0))
+        phi = rotation_profile(d)
         s = np.abs(mesh.xs[cols])
-        out[key] = (p.w * ang / np.diff(s)).tolist()
+        out[key] = (p.w * np.diff(phi) / np.diff(s)).tolist()
+        side = key.split("_")[1]
+        out[f"phi_{side}_rad"] = phi.tolist()
+        out[f"r_{side}_mm"] = s.tolist()
         if key == "eta_right":
             out["s_mm"] = (0.5 * (s[1:] + s[:-1])).tolist()
     return out

@@ -59,8 +59,11 @@ def test_fit_psi0_recovers_the_rest_angle_from_a_scan(tmp_path, capsys):
     grid, 0.1 mm noise, holes, outliers, random pose), analysed by analyze-scan inside
     compare-accordion, Psi0 fitted against simulations of the same pattern.  Measured:
     analyze-scan's R is within 0.5% of the simulation's on this seed
-    (benchmarks/results/scan_crease.md); the regime half of the loop is not closed (the
-    scan's regime is not measured: null)."""
+    (benchmarks/results/scan_crease.md), Psi0_eff 120.33 deg, and the scan's regime (I,
+    twist contrast 1.65) is the simulation's at that rest angle.  The simulation is not
+    smooth in Psi0 there (docs/sim.md): at 120.16 deg it lands in a state with contrast
+    2.13 (II) and R 87.9 mm, at 120.5 deg 1.76 (I) and 89.1 mm, at 120.81 deg 97.4 mm; a
+    fit that ends next to 120.16 would report a different simulated regime."""
     import numpy as np
     import trimesh
 
@@ -73,4 +76,10 @@ def test_fit_psi0_recovers_the_rest_angle_from_a_scan(tmp_path, capsys):
                       spacing=0.6, noise=0.1, rng=np.random.default_rng(1))
     path = tmp_path / "loop.ply"
     trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
-    fit_psi0(path, capsys)
+    r = fit_psi0(path, capsys)
+    # the regime half of the loop: measured on the scan, and on the simulation at the
+    # fitted rest angle (the one at the default 90 deg is another state: measured II)
+    assert r["regime_exp"] == "I"
+    assert r["regime_sim_at_psi0_eff"] == "I"
+    assert abs(r["regime_sim_at_psi0_eff_from_deg"] - r["psi0_eff_deg"]) < 1.0
+    assert r["regimes_agree_at_psi0_eff"] is True

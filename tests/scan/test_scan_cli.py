@@ -39,7 +39,9 @@ def test_accordion_scan(accordion_ply, tmp_path, capsys):
     P = np.array(d["crease_points"])
     assert cKDTree(A.crease).query(P)[0].max() < 0.3
     assert len(d["turning_angles_deg"]) == 9 and d["kappa_discrete_per_mm"] > 0
-    assert d["regime"] is None  # not measured from scans yet: null, never guessed from l/w
+    # measured from the shape (tests/scan/test_regime.py), not from l/w: the paper's rule
+    # says II for l = 3 w, this surface's faces twist nearly uniformly
+    assert d["regime"] == "I" and d["regime_evidence"]["twist_contrast"] < 1.5
     assert d["regime_predicted"] == "II" and d["l_over_w"] == 3.0
     ply = trimesh.load(out / "curvature.ply", process=False)
     assert len(ply.vertices) == len(A.vertices) and len(ply.faces) == len(A.faces)

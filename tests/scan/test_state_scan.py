@@ -80,6 +80,37 @@ def test_analyze_scan_of_a_simulated_state_is_near_or_refuses(state, tmp_path, c
     d = cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0]
     assert np.median(d) < 0.15
     assert d.max() < 1.0
+    # the regime, measured on the scan as on the simulation (accordion.regime): the same
+    # one, and the twist contrast near the simulation's own (measured: 1.65, 1.67, 1.65
+    # for seeds 1-3 against 1.76; the free edges have too few tips at N = 5 to tilt)
+    ev, sim_ev = r["regime_evidence"], state.summary["regime_evidence"]
+    assert r["regime"] == state.summary["regime"] == "I"
+    assert ev["twist_contrast"] == pytest.approx(sim_ev["twist_contrast"], rel=0.15)
+    assert ev["n_junction_folds"] == 5
+
+
+def test_a_crease_traced_only_in_part_is_refused(state, tmp_path, capsys):
+    """The scan's sheet ends cut back by 5 mm each (the pattern still says (N+1) w =
+    85.8 mm): the crease found covers ~80% of it, and this crease's R moves by ~0.25% per
+    % left out (its ends curve most), so its R would be several % off: refused, with the
+    estimate in the message."""
+    from scipy.spatial import cKDTree
+
+    A = scan_of_state(state.vertices, state.faces, state.rest_vertices, state.crease, 5, 14.3, 30.0,
+                      spacing=0.6, noise=0.1, rng=np.random.default_rng(1))
+    C = densify(A.crease, 50)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(C, axis=0), axis=1))])
+    _, k = cKDTree(C).query(A.vertices)
+    keep = (s[k] > 5.0) & (s[k] < s[-1] - 5.0)
+    new = np.full(len(keep), -1)
+    new[keep] = np.arange(int(keep.sum()))
+    F = new[A.faces[np.all(keep[A.faces], axis=1)]]
+    path = tmp_path / "cut.ply"
+    trimesh.Trimesh(A.vertices[keep], F, process=False).export(path)
+    code = main([str(path), "--N", "5", "--w-mm", "14.3", "--l-mm", "30", "--json", "--quiet"])
+    r = json.loads(capsys.readouterr().out)
+    assert code == 3
+    assert "covers" in r["error"]
 
 
 @pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states the crease points next to "
