@@ -17,6 +17,16 @@ def _ratio(a, b):
     return a / b
 
 
+def _evidence(result: dict, key: str):
+    ev = result.get("regime_evidence")
+    return ev.get(key) if isinstance(ev, dict) else None
+
+
+def _max_or_none(values):
+    vals = [v for v in values or [] if v is not None]
+    return max(vals) if vals else None
+
+
 def compare_numbers(exp: dict, sim: dict) -> dict:
     """The discrepancy keys of ``compare-accordion`` from two JSON results.
 
@@ -24,7 +34,7 @@ def compare_numbers(exp: dict, sim: dict) -> dict:
     ----------
     exp : dict
         analyze-photo or analyze-scan JSON (``R_mm``, ``R_mm_ci95``, ``curvature_per_mm``,
-        ``regime``).
+        ``regime``, ``regime_evidence``).
     sim : dict
         simulate-accordion JSON.
     """
@@ -47,6 +57,13 @@ def compare_numbers(exp: dict, sim: dict) -> dict:
         "regime_sim": sim.get("regime"),
         "regimes_agree": None if exp.get("regime") is None or sim.get("regime") is None
         else exp.get("regime") == sim.get("regime"),
+        # the numbers each regime was decided on (accordion.regime: faceting above a twist
+        # contrast of 2, buckling above a free-edge out-of-plane of 0.02)
+        "twist_contrast_exp": _evidence(exp, "twist_contrast"),
+        "twist_contrast_exp_ci95": _evidence(exp, "twist_contrast_ci95"),
+        "twist_contrast_sim": _evidence(sim, "twist_contrast"),
+        "edge_out_of_plane_exp": _max_or_none(_evidence(exp, "edge_out_of_plane")),
+        "edge_out_of_plane_sim": _max_or_none(_evidence(sim, "edge_out_of_plane")),
         "kappa_discrete_exp_per_mm": exp.get("kappa_discrete_per_mm"),
         "kappa_discrete_sim_per_mm": sim.get("kappa_discrete_per_mm"),
         "R_vertex_exp_mm": exp.get("R_vertex_mm"),

@@ -83,3 +83,9 @@ def test_fit_psi0_recovers_the_rest_angle_from_a_scan(tmp_path, capsys):
     assert r["regime_sim_at_psi0_eff"] == "I"
     assert abs(r["regime_sim_at_psi0_eff_from_deg"] - r["psi0_eff_deg"]) < 1.0
     assert r["regimes_agree_at_psi0_eff"] is True
+    # and the numbers they were decided on, side by side (the simulation beside is the
+    # one at --psi0-deg 90)
+    assert r["twist_contrast_exp"] == pytest.approx(sim.summary["regime_evidence"]["twist_contrast"], rel=0.15)
+    lo, hi = r["twist_contrast_exp_ci95"]
+    assert lo < r["twist_contrast_exp"] < hi < 2.0
+    assert r["twist_contrast_sim"] is not None and r["edge_out_of_plane_sim"] is not None
