@@ -94,7 +94,7 @@ def _check_arc(d: dict, crease, w_mm) -> None:
         )
 
 
-def _check_coverage(crease, L, R, N, w, towards, corr):
+def _check_coverage(crease, L, R, towards, corr):
     """Refuse a crease traced only in part when its missing ends would move R (exit 3).
 
     The paper's R is the best arc to the whole crease, and simulated and real creases
@@ -122,11 +122,11 @@ def _check_coverage(crease, L, R, N, w, towards, corr):
     if bias > MAX_COVERAGE_BIAS:
         raise AnalysisError(
             f"the crease found covers {length:.1f} mm of (N+1) w = {L:.1f} mm ({100 * length / L:.0f}%), and its "
-            f"R moves by {100 * sens * 0.01:.2g}% per % of crease left out: the ends not traced could move R by "
+            f"R moves by {sens:.2g}% per % of crease left out: the ends not traced could move R by "
             f"~{100 * bias:.2g}% (more than {100 * MAX_COVERAGE_BIAS:g}%); if --N and --w-mm are right, try a smaller "
             "--filter-scale"
         )
-    return (f"the crease found covers {100 * length / L:.0f}% of (N+1) w; its R moves by {100 * sens * 0.01:.2g}% "
+    return (f"the crease found covers {100 * length / L:.0f}% of (N+1) w; its R moves by {sens:.2g}% "
             f"per % left out, so the untraced ends are estimated to move R by < {100 * bias:.2g}%")
 
 
@@ -251,7 +251,7 @@ def _handler(args, out) -> dict:
         d = m.to_dict("mm")
         _check_arc(d, crease, args.w_mm)
         if L is not None:
-            note = _check_coverage(crease, L, m.R, args.N, args.w_mm, -crease.up, crease.scale_mm)
+            note = _check_coverage(crease, L, m.R, -crease.up, crease.scale_mm)
             if note:
                 warnings.append(note)
         d["n_crease_vertices"] = d.pop("n_vertices")
