@@ -273,7 +273,6 @@ def _handler(args, out) -> dict:
             if ev["regime"] is None:
                 warnings.append(f"regime not decided: {ev['basis']}")
         else:
-            result["regime_evidence"] = None
             warnings.append("regime not measured: it needs the pattern (--N and --w-mm)")
     if args.l_mm is not None and args.w_mm is not None:
         lw = args.l_mm / args.w_mm

@@ -41,6 +41,8 @@ import math
 import time
 
 import numpy as np
+from scipy.ndimage import median_filter
+from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
 from accordion.plane import fit_plane
@@ -130,8 +132,6 @@ def _tip(P, u, r, w, spacing):
     # neighbours (a hole at the edge), keep the edge's own smooth rise and fall
     if len(edge) < 6:
         return None
-    from scipy.ndimage import median_filter
-
     re = r[edge]
     edge = edge[re > median_filter(re, size=7, mode="nearest") - max(2.0 * spacing, 0.05 * w)]
     if len(edge) < 6:
@@ -190,10 +190,14 @@ def _kink(P, u, r, r_c, half, reach, step):
         if den > 0:
             ut += float(np.clip(0.5 * (sse[k - 1] - sse[k + 1]) / den, -0.5, 0.5)) * step
     q = np.abs(u - ut) < reach
-    M = _fold_design(u[q], r[q], r_c, ut, False)
-    d1, d2 = np.linalg.lstsq(M, P[q], rcond=None)[0][2:4]
-    bend = math.degrees(math.acos(np.clip(d1 @ d2 / max(np.linalg.norm(d1) * np.linalg.norm(d2), 1e-300), -1, 1)))
-    return _fold_point(P, u, r, r_c, ut, reach), ut, bend
+    return _fold_point(P, u, r, r_c, ut, reach), ut, _fold_bend(P[q], u[q], r[q], r_c, ut)
+
+
+def _fold_bend(P, u, r, r_c, ut):
+    """Angle between the two planes' slopes across a fold at u* = ``ut`` (the two-plane
+    fit of :func:`_kink` to all of these points), degrees; near 0 where there is no fold."""
+    d1, d2 = np.linalg.lstsq(_fold_design(u, r, r_c, ut, False), P, rcond=None)[0][2:4]
+    return float(np.degrees(rotation_profile(np.stack([d1, d2]))[1]))
 
 
 def _fold_point(P, u, r, r_c, ut, reach):
@@ -231,8 +235,6 @@ def _clean_profile(rr, phi):
     the far twist.  The smooth profile is a quadratic in r fitted with a Cauchy loss (one
     bad strip pulls a least-squares fit enough to hide itself).  The chord at r = 0 is
     kept."""
-    from scipy.optimize import least_squares
-
     if len(rr) < 6:
         return rr, phi
     scale = max(0.01, 0.05 * float(np.ptp(phi)))
@@ -289,10 +291,7 @@ def _fold_strength(P, s, r, side, dense, s_dense, s_query, w, spacing):
             u = (P[q] - J) @ T
             if (u < 0).sum() < MIN_END_POINTS or (u >= 0).sum() < MIN_END_POINTS:
                 continue
-            M = _fold_design(u, r[q], float(np.mean(r[q])), 0.0, False)
-            d1, d2 = np.linalg.lstsq(M, P[q], rcond=None)[0][2:4]
-            c = d1 @ d2 / max(np.linalg.norm(d1) * np.linalg.norm(d2), 1e-300)
-            bends.append(math.degrees(math.acos(np.clip(c, -1.0, 1.0))))
+            bends.append(_fold_bend(P[q], u, r[q], float(np.mean(r[q])), 0.0))
         out[k] = np.mean(bends) if bends else 0.0
     return out
 
