@@ -6,7 +6,14 @@ to the vertex, for round-off) and reuses them over the projection iterations; it
 regathers only when the projection moved further than GATHER_MARGIN supports.
 
 The second derivatives of f(x) = u_c(x) + u_l(x).x + u_q(x)|x|^2 are propagated in
-forward mode: every quantity is a tuple (value, gradient[3], Hessian[6: xx xy xz yy yz zz]).
+forward mode: every quantity is a tuple (value, gradient[3], Hessian[6: xx xy xz yy yz zz]),
+starting from the 9 weighted moments and their exact derivatives (:func:`_moments`).
+
+Speed (2026-12-12, noisy torus at filter scale 10, this 2-core AVX-512 machine): the loops
+over candidates are unit-stride reductions over a structure-of-arrays buffer with fastmath,
+which LLVM vectorises; 1/h^2 is stored per candidate so that no division blocks it; the
+gather skips cells beyond their largest support.  Kernel seconds at 100k / 1M vertices
+1.45 / 18.6 before, 0.57 / 7.4 after, results equal to 1e-10 relative.
 """
 
 from __future__ import annotations
@@ -78,10 +85,20 @@ def _dconst(c):
 
 
 # ---- the sphere fit ----------------------------------------------------------------------
-@nb.njit(inline="always", cache=True)
-def _fit_sphere(y0, y1, y2, cp, cn, ch2, m, beta):
-    """Weighted algebraic sphere at y (local coords). Returns (ok, uc, ul0, ul1, ul2, uq, nnb,
-    mean p (3))."""
+# Gathered candidates live in one structure-of-arrays buffer ``cb`` (rows below, columns the
+# candidates) so that the loops over candidates are unit-stride reductions that LLVM
+# vectorises (fastmath allows it to reassociate the sums; measured on this machine's AVX-512:
+# the curvature evaluation ~4x faster than the point-by-point loop of 9 x 11 accumulators).
+_PX, _PY, _PZ, _NX, _NY, _NZ, _PN, _PP, _IH2 = range(9)
+N_ROWS = 9
+# kernel rows of the curvature evaluation: w, grad w (3), the isotropic and d d^T parts of
+# the Hessian of w (1 + 6)
+N_KERNEL = 11
+
+
+@nb.njit(cache=True, fastmath=True)  # not inline="always": numba-inlined, the loop is not vectorised
+def _fit_sphere(y0, y1, y2, cb, m, beta):
+    """Weighted algebraic sphere at y (local coords). Returns (ok, uc, ul0, ul1, ul2, uq, nnb)."""
     s0 = 0.0
     sp0 = sp1 = sp2 = 0.0
     sn0 = sn1 = sn2 = 0.0
@@ -89,42 +106,39 @@ def _fit_sphere(y0, y1, y2, cp, cn, ch2, m, beta):
     spp = 0.0
     nnb = 0
     for j in range(m):
-        d0 = y0 - cp[j, 0]
-        d1 = y1 - cp[j, 1]
-        d2 = y2 - cp[j, 2]
-        dd = d0 * d0 + d1 * d1 + d2 * d2
-        h2 = ch2[j]
-        if dd < h2:
-            t = 1.0 - dd / h2
-            t2 = t * t
-            w = t2 * t2
-            px, py, pz = cp[j, 0], cp[j, 1], cp[j, 2]
-            nx, ny, nz = cn[j, 0], cn[j, 1], cn[j, 2]
-            s0 += w
-            sp0 += w * px
-            sp1 += w * py
-            sp2 += w * pz
-            sn0 += w * nx
-            sn1 += w * ny
-            sn2 += w * nz
-            spn += w * (px * nx + py * ny + pz * nz)
-            spp += w * (px * px + py * py + pz * pz)
-            nnb += 1
+        px, py, pz = cb[_PX, j], cb[_PY, j], cb[_PZ, j]
+        d0 = y0 - px
+        d1 = y1 - py
+        d2 = y2 - pz
+        u = (d0 * d0 + d1 * d1 + d2 * d2) * cb[_IH2, j]
+        t = max(1.0 - u, 0.0)
+        t2 = t * t
+        w = t2 * t2
+        nnb += u < 1.0
+        s0 += w
+        sp0 += w * px
+        sp1 += w * py
+        sp2 += w * pz
+        sn0 += w * cb[_NX, j]
+        sn1 += w * cb[_NY, j]
+        sn2 += w * cb[_NZ, j]
+        spn += w * cb[_PN, j]
+        spp += w * cb[_PP, j]
     if s0 <= 0.0:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, nnb, 0.0, 0.0, 0.0
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, nnb
     i0 = 1.0 / s0
     mp0, mp1, mp2 = sp0 * i0, sp1 * i0, sp2 * i0
     mn0, mn1, mn2 = sn0 * i0, sn1 * i0, sn2 * i0
     num = spn - (sp0 * mn0 + sp1 * mn1 + sp2 * mn2)
     den = spp - (sp0 * mp0 + sp1 * mp1 + sp2 * mp2)
     if den <= 0.0:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, nnb, mp0, mp1, mp2
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, nnb
     uq = 0.5 * beta * num / den
     ul0 = mn0 - 2.0 * uq * mp0
     ul1 = mn1 - 2.0 * uq * mp1
     ul2 = mn2 - 2.0 * uq * mp2
     uc = -(ul0 * mp0 + ul1 * mp1 + ul2 * mp2 + uq * spp * i0)
-    return True, uc, ul0, ul1, ul2, uq, nnb, mp0, mp1, mp2
+    return True, uc, ul0, ul1, ul2, uq, nnb
 
 
 @nb.njit(inline="always", cache=True)
@@ -151,66 +165,79 @@ def _project(x0, x1, x2, uc, ul0, ul1, ul2, uq, hmax):
     return True, x0 - dist * ul0, x1 - dist * ul1, x2 - dist * ul2
 
 
-@nb.njit(cache=True)
-def _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta):
-    """Exact gradient and Hessian of the MLS function at y -> (ok, H, K, k1, k2, n, number of
-    neighbours, weighted centroid)."""
-    # accumulators: value, gradient, Hessian of the 9 weighted moments
-    V = np.zeros(9)
-    G = np.zeros((9, 3))
-    A = np.zeros(9)        # sum of -8 t^3 / h^2 * channel (isotropic part of the Hessian)
-    B = np.zeros((9, 6))   # sum of 48 t^2 / h^4 * channel * d d^T
-    ch = np.empty(9)
+@nb.njit(cache=True, fastmath=True)
+def _kernel_rows(y0, y1, y2, cb, m, kb):
+    """Weight, its gradient and Hessian parts at y for every candidate -> kb rows; returns the
+    number of candidates inside their support."""
     nnb = 0
     for j in range(m):
-        d0 = y0 - cp[j, 0]
-        d1 = y1 - cp[j, 1]
-        d2 = y2 - cp[j, 2]
-        dd = d0 * d0 + d1 * d1 + d2 * d2
-        h2 = ch2[j]
-        if dd < h2:
-            nnb += 1
-            ih2 = 1.0 / h2
-            t = 1.0 - dd * ih2
-            t2 = t * t
-            w = t2 * t2
-            a = -8.0 * t2 * t * ih2
-            b = 48.0 * t2 * ih2 * ih2
-            px, py, pz = cp[j, 0], cp[j, 1], cp[j, 2]
-            nx, ny, nz = cn[j, 0], cn[j, 1], cn[j, 2]
-            ch[0] = 1.0
-            ch[1] = px
-            ch[2] = py
-            ch[3] = pz
-            ch[4] = nx
-            ch[5] = ny
-            ch[6] = nz
-            ch[7] = px * nx + py * ny + pz * nz
-            ch[8] = px * px + py * py + pz * pz
-            b00, b01, b02 = b * d0 * d0, b * d0 * d1, b * d0 * d2
-            b11, b12, b22 = b * d1 * d1, b * d1 * d2, b * d2 * d2
-            a0, a1, a2 = a * d0, a * d1, a * d2
-            for c in range(9):
-                v = ch[c]
-                V[c] += w * v
-                G[c, 0] += a0 * v
-                G[c, 1] += a1 * v
-                G[c, 2] += a2 * v
-                A[c] += a * v
-                B[c, 0] += b00 * v
-                B[c, 1] += b01 * v
-                B[c, 2] += b02 * v
-                B[c, 3] += b11 * v
-                B[c, 4] += b12 * v
-                B[c, 5] += b22 * v
+        d0 = y0 - cb[_PX, j]
+        d1 = y1 - cb[_PY, j]
+        d2 = y2 - cb[_PZ, j]
+        ih2 = cb[_IH2, j]
+        u = (d0 * d0 + d1 * d1 + d2 * d2) * ih2
+        nnb += u < 1.0
+        t = max(1.0 - u, 0.0)
+        t2 = t * t
+        a = -8.0 * t2 * t * ih2
+        b = 48.0 * t2 * ih2 * ih2
+        kb[0, j] = t2 * t2
+        kb[1, j] = a * d0
+        kb[2, j] = a * d1
+        kb[3, j] = a * d2
+        kb[4, j] = a
+        kb[5, j] = b * d0 * d0
+        kb[6, j] = b * d0 * d1
+        kb[7, j] = b * d0 * d2
+        kb[8, j] = b * d1 * d1
+        kb[9, j] = b * d1 * d2
+        kb[10, j] = b * d2 * d2
+    return nnb
+
+
+@nb.njit(cache=True, fastmath=True)
+def _moments(kb, cb, m, M):
+    """M[c, k] = sum_j channel_c(j) kb[k, j] for the 9 channels (1, p, n, p.n, |p|^2)."""
+    for k in range(N_KERNEL):
+        s = 0.0
+        for j in range(m):
+            s += kb[k, j]
+        M[0, k] = s
+    for c in range(8):
+        s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = s9 = s10 = 0.0
+        for j in range(m):
+            v = cb[c, j]
+            s0 += kb[0, j] * v
+            s1 += kb[1, j] * v
+            s2 += kb[2, j] * v
+            s3 += kb[3, j] * v
+            s4 += kb[4, j] * v
+            s5 += kb[5, j] * v
+            s6 += kb[6, j] * v
+            s7 += kb[7, j] * v
+            s8 += kb[8, j] * v
+            s9 += kb[9, j] * v
+            s10 += kb[10, j] * v
+        M[c + 1, 0], M[c + 1, 1], M[c + 1, 2], M[c + 1, 3] = s0, s1, s2, s3
+        M[c + 1, 4], M[c + 1, 5], M[c + 1, 6], M[c + 1, 7] = s4, s5, s6, s7
+        M[c + 1, 8], M[c + 1, 9], M[c + 1, 10] = s8, s9, s10
+
+
+@nb.njit(cache=True)
+def _curvature_at(y0, y1, y2, cb, m, beta, kb, M):
+    """Exact gradient and Hessian of the MLS function at y -> (ok, H, K, k1, k2, n, number of
+    neighbours, weighted centroid)."""
+    nnb = _kernel_rows(y0, y1, y2, cb, m, kb)
+    _moments(kb, cb, m, M)
     bad = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, nnb, 0.0, 0.0, 0.0)
-    if V[0] <= 0.0:
+    if M[0, 0] <= 0.0:
         return bad
-    mc0, mc1, mc2 = V[1] / V[0], V[2] / V[0], V[3] / V[0]
+    mc0, mc1, mc2 = M[1, 0] / M[0, 0], M[2, 0] / M[0, 0], M[3, 0] / M[0, 0]
     D = []
     for c in range(9):
-        D.append((V[c], G[c, 0], G[c, 1], G[c, 2],
-                  A[c] + B[c, 0], B[c, 1], B[c, 2], A[c] + B[c, 3], B[c, 4], A[c] + B[c, 5]))
+        A = M[c, 4]
+        D.append((M[c, 0], M[c, 1], M[c, 2], M[c, 3],
+                  A + M[c, 5], M[c, 6], M[c, 7], A + M[c, 8], M[c, 9], A + M[c, 10]))
     S0, Sp0, Sp1, Sp2, Sn0, Sn1, Sn2, Spn, Spp = D[0], D[1], D[2], D[3], D[4], D[5], D[6], D[7], D[8]
     i0 = _dinv(S0)
     mp0, mp1, mp2 = _dmul(Sp0, i0), _dmul(Sp1, i0), _dmul(Sp2, i0)
@@ -264,36 +291,59 @@ def _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta):
 
 
 @nb.njit(cache=True)
-def _gather(gx, gy, gz, x0, Ps, Ns, Hs, starts, dims, lo, cell, margin, cp, cn, ch2):
-    """Copy candidates of the gather centre g (global) into the buffers, relative to x0."""
-    ci = min(max(int((gx - lo[0]) / cell), 0), dims[0] - 1)
-    cj = min(max(int((gy - lo[1]) / cell), 0), dims[1] - 1)
-    ck = min(max(int((gz - lo[2]) / cell), 0), dims[2] - 1)
+def _gather(gx, gy, gz, x0, Ps, Ns, Hs, IH2s, starts, dims, lo, cell, hcell, margin, cb, ib):
+    """Copy the candidates of gather centre g (global coords) into ``cb``, relative to x0.
+
+    A point p is a candidate when |p - g| < h_p + margin.  Of the 3 x 3 x 3 cells around g's,
+    a cell is visited only if its box is nearer to g than its largest support (``hcell``)
+    plus the margin: with noisy radii the largest support, which sets the cell size, is
+    1.3-1.6 x the median (torus, 100k-1M vertices), and this test halves the points tested
+    at 1M vertices.  The test writes every tested index and advances only past candidates
+    (no branch to mispredict; about a quarter of the tested points are candidates); the
+    candidates' rows are copied afterwards.
+    """
+    fi = (gx - lo[0]) / cell
+    fj = (gy - lo[1]) / cell
+    fk = (gz - lo[2]) / cell
+    ci = min(max(int(fi), 0), dims[0] - 1)
+    cj = min(max(int(fj), 0), dims[1] - 1)
+    ck = min(max(int(fk), 0), dims[2] - 1)
     m = 0
     for i in range(max(ci - 1, 0), min(ci + 2, dims[0])):
+        ex = max(i - fi, fi - (i + 1), 0.0) * cell
         for j in range(max(cj - 1, 0), min(cj + 2, dims[1])):
+            ey = max(j - fj, fj - (j + 1), 0.0) * cell
+            exy = ex * ex + ey * ey
             base = (i * dims[1] + j) * dims[2]
-            k0 = base + max(ck - 1, 0)
-            k1 = base + min(ck + 1, dims[2] - 1)
-            for p in range(starts[k0], starts[k1 + 1]):
-                dx = Ps[p, 0] - gx
-                dy = Ps[p, 1] - gy
-                dz = Ps[p, 2] - gz
-                r = Hs[p] + margin
-                if dx * dx + dy * dy + dz * dz < r * r:
-                    cp[m, 0] = Ps[p, 0] - x0[0]
-                    cp[m, 1] = Ps[p, 1] - x0[1]
-                    cp[m, 2] = Ps[p, 2] - x0[2]
-                    cn[m, 0] = Ns[p, 0]
-                    cn[m, 1] = Ns[p, 1]
-                    cn[m, 2] = Ns[p, 2]
-                    ch2[m] = Hs[p] * Hs[p]
-                    m += 1
+            for k in range(max(ck - 1, 0), min(ck + 2, dims[2])):
+                c = base + k
+                ez = max(k - fk, fk - (k + 1), 0.0) * cell
+                r = hcell[c] + margin
+                if exy + ez * ez >= r * r:  # also skips empty cells (hcell 0)
+                    continue
+                for p in range(starts[c], starts[c + 1]):
+                    dx = Ps[p, 0] - gx
+                    dy = Ps[p, 1] - gy
+                    dz = Ps[p, 2] - gz
+                    r = Hs[p] + margin
+                    ib[m] = p
+                    m += dx * dx + dy * dy + dz * dz < r * r
+    for a in range(m):
+        p = ib[a]
+        px = Ps[p, 0] - x0[0]
+        py = Ps[p, 1] - x0[1]
+        pz = Ps[p, 2] - x0[2]
+        nx, ny, nz = Ns[p, 0], Ns[p, 1], Ns[p, 2]
+        cb[_PX, a], cb[_PY, a], cb[_PZ, a] = px, py, pz
+        cb[_NX, a], cb[_NY, a], cb[_NZ, a] = nx, ny, nz
+        cb[_PN, a] = px * nx + py * ny + pz * nz
+        cb[_PP, a] = px * px + py * py + pz * pz
+        cb[_IH2, a] = IH2s[p]
     return m
 
 
 @nb.njit(parallel=True, cache=True)
-def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, q, max_cell, tol, max_iter, beta, min_nb):
+def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, hcell, q, cap, tol, max_iter, beta, min_nb):
     """APSS at the query points q (indices into the cell-sorted arrays)."""
     nq = len(q)
     outH = np.full(nq, np.nan)
@@ -306,21 +356,22 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, q, max_cell, tol, max_iter,
     outoff = np.full(nq, np.nan)
     outit = np.zeros(nq, dtype=np.int64)
     nchunk = max(1, min(nq, 256))
-    cap = 27 * max_cell
     hmax = 0.0
     for i in range(len(Hs)):
         hmax = max(hmax, Hs[i])
+    IH2s = 1.0 / (Hs * Hs)
     for c in nb.prange(nchunk):
-        cp = np.empty((cap, 3))
-        cn = np.empty((cap, 3))
-        ch2 = np.empty(cap)
+        cb = np.empty((N_ROWS, cap))
+        kb = np.empty((N_KERNEL, cap))
+        ib = np.empty(cap, dtype=np.int64)
+        M = np.empty((9, N_KERNEL))
         x0 = np.empty(3)
         for qi in range(c * nq // nchunk, (c + 1) * nq // nchunk):
             v = q[qi]
             x0[0], x0[1], x0[2] = Ps[v, 0], Ps[v, 1], Ps[v, 2]
             hv = Hs[v]
             margin = GATHER_MARGIN * hv
-            m = _gather(x0[0], x0[1], x0[2], x0, Ps, Ns, Hs, starts, dims, lo, cell, margin, cp, cn, ch2)
+            m = _gather(x0[0], x0[1], x0[2], x0, Ps, Ns, Hs, IH2s, starts, dims, lo, cell, hcell, margin, cb, ib)
             g0 = g1 = g2 = 0.0  # gather centre, local coords
             y0 = y1 = y2 = 0.0
             ok = True
@@ -331,9 +382,9 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, q, max_cell, tol, max_iter,
                 dg = (y0 - g0) ** 2 + (y1 - g1) ** 2 + (y2 - g2) ** 2
                 if dg > margin * margin:
                     g0, g1, g2 = y0, y1, y2
-                    m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, Ps, Ns, Hs, starts, dims, lo,
-                                cell, margin, cp, cn, ch2)
-                ok, uc, ul0, ul1, ul2, uq, nnb, _, _, _ = _fit_sphere(y0, y1, y2, cp, cn, ch2, m, beta)
+                    m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, Ps, Ns, Hs, IH2s, starts, dims,
+                                lo, cell, hcell, margin, cb, ib)
+                ok, uc, ul0, ul1, ul2, uq, nnb = _fit_sphere(y0, y1, y2, cb, m, beta)
                 if not ok or nnb < min_nb:
                     ok = False
                     break
@@ -349,9 +400,9 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, q, max_cell, tol, max_iter,
                 continue
             dg = (y0 - g0) ** 2 + (y1 - g1) ** 2 + (y2 - g2) ** 2
             if dg > margin * margin:
-                m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, Ps, Ns, Hs, starts, dims, lo,
-                            cell, margin, cp, cn, ch2)
-            ok, H, K, k1, k2, n0, n1, n2, nnb, mp0, mp1, mp2 = _curvature_at(y0, y1, y2, cp, cn, ch2, m, beta)
+                m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, Ps, Ns, Hs, IH2s, starts, dims,
+                            lo, cell, hcell, margin, cb, ib)
+            ok, H, K, k1, k2, n0, n1, n2, nnb, mp0, mp1, mp2 = _curvature_at(y0, y1, y2, cb, m, beta, kb, M)
             outnb[qi] = nnb
             if not ok or nnb < min_nb:
                 continue
@@ -363,3 +414,87 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, q, max_cell, tol, max_iter,
             e0, e1, e2 = e0 - en * n0, e1 - en * n1, e2 - en * n2
             outoff[qi] = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) / hv
     return outH, outK, outk1, outk2, outn, outy, outnb, outoff, outit
+
+
+# ---- k nearest neighbours on a grid ------------------------------------------------------
+@nb.njit(parallel=True, cache=True)
+def knn(Qs, Ps, starts, dims, lo, cell, k, last_only):
+    """The k nearest of the (cell-sorted) points Ps to each query point Qs.
+
+    Exact: the search grows by one ring of cells until the k-th smallest distance found is
+    no larger than the distance from the query to the searched block's boundary (any point
+    outside the block is further).  Returns (distances (nq, k), indices into Ps (nq, k)),
+    ascending; with ``last_only`` just the k-th distance, (nq, 1), and no indices (nq, 0).
+    """
+    n = len(Qs)
+    dist = np.empty((n, 1 if last_only else k))
+    index = np.empty((n, 0 if last_only else k), dtype=np.int64)
+    nchunk = max(1, min(n, 256))
+    for c in nb.prange(nchunk):
+        best = np.empty(k)
+        bi = np.empty(k, dtype=np.int64)
+        for i in range(c * n // nchunk, (c + 1) * n // nchunk):
+            x0, x1, x2 = Qs[i, 0], Qs[i, 1], Qs[i, 2]
+            ci = min(max(int((x0 - lo[0]) / cell), 0), dims[0] - 1)
+            cj = min(max(int((x1 - lo[1]) / cell), 0), dims[1] - 1)
+            ck = min(max(int((x2 - lo[2]) / cell), 0), dims[2] - 1)
+            ring = 1
+            while True:
+                best[:] = np.inf
+                bi[:] = -1
+                i0, i1 = max(ci - ring, 0), min(ci + ring + 1, dims[0])
+                j0, j1 = max(cj - ring, 0), min(cj + ring + 1, dims[1])
+                k0, k1 = max(ck - ring, 0), min(ck + ring + 1, dims[2])
+                for a in range(i0, i1):
+                    for b in range(j0, j1):
+                        base = (a * dims[1] + b) * dims[2]
+                        for p in range(starts[base + k0], starts[base + k1]):
+                            d0 = Ps[p, 0] - x0
+                            d1 = Ps[p, 1] - x1
+                            d2 = Ps[p, 2] - x2
+                            dd = d0 * d0 + d1 * d1 + d2 * d2
+                            if dd < best[k - 1]:
+                                s = k - 1
+                                while s > 0 and best[s - 1] > dd:
+                                    best[s] = best[s - 1]
+                                    bi[s] = bi[s - 1]
+                                    s -= 1
+                                best[s] = dd
+                                bi[s] = p
+                # distance to the block's boundary (a face at the grid's edge bounds nothing)
+                edge = np.inf
+                if i0 > 0:
+                    edge = min(edge, x0 - (lo[0] + i0 * cell))
+                if i1 < dims[0]:
+                    edge = min(edge, lo[0] + i1 * cell - x0)
+                if j0 > 0:
+                    edge = min(edge, x1 - (lo[1] + j0 * cell))
+                if j1 < dims[1]:
+                    edge = min(edge, lo[1] + j1 * cell - x1)
+                if k0 > 0:
+                    edge = min(edge, x2 - (lo[2] + k0 * cell))
+                if k1 < dims[2]:
+                    edge = min(edge, lo[2] + k1 * cell - x2)
+                if edge == np.inf or (edge > 0.0 and best[k - 1] <= edge * edge):
+                    break
+                ring += 1
+            if last_only:
+                dist[i, 0] = math.sqrt(best[k - 1])
+            else:
+                for s in range(k):
+                    dist[i, s] = math.sqrt(best[s])
+                    index[i, s] = bi[s]
+    return dist, index
+
+
+@nb.njit(cache=True)
+def counting_order(key, starts):
+    """Stable counting sort: the permutation that sorts ``key`` given the cell starts
+    (``starts[c]``: number of keys below c)."""
+    nxt = starts[:-1].copy()
+    order = np.empty(len(key), dtype=np.int64)
+    for i in range(len(key)):
+        c = key[i]
+        order[nxt[c]] = i
+        nxt[c] += 1
+    return order

@@ -119,19 +119,66 @@ def point_radii(points: np.ndarray, k: int = RADIUS_NEIGHBOUR, workers: int = -1
     k : int
         Neighbour rank, the point itself counted (MeshLab: 16).
     workers : int
-        Threads of the KD-tree query (-1: all cores).
+        Unused (kept for compatibility); the search runs on all cores (numba).
 
     Returns
     -------
     (n,) float ndarray
         Same length unit as ``points``.
+
+    Notes
+    -----
+    Exact k-th nearest distances from a grid search that widens until the k-th distance is
+    within the searched block (``scan._apss_kernel.knn``), on cells of 1.5 x an
+    estimate of that distance; equal to scipy's ``cKDTree.query`` (tests/scan/test_apss.py)
+    and, measured on a noisy torus, 0.18 / 1.73 s -> see docs/scan_accuracy.md at 100k / 1M
+    vertices.
     """
+    P = np.ascontiguousarray(points, dtype=float)
+    n = len(P)
+    k = min(int(k), n)
+    if k <= 1:
+        return np.zeros(n)
+    order, starts, dims, lo, cell = _cells(P, _knn_cell(P, k))
+    Ps = P[order]
+    d = np.empty(n)
+    d[order] = _k.knn(Ps, Ps, starts, dims, lo, cell, k, True)[0][:, 0]
+    return 0.5 * d
+
+
+def _knn_cell(P: np.ndarray, k: int, max_cells_per_point: float = 8.0) -> float:
+    """Cell size for a k-th-neighbour search: 1.5 x the distance from 2048 probe points to the
+    nearest of a random 1/k of the points (about the k-th nearest distance at uniform
+    density), no smaller than a grid of ``max_cells_per_point`` cells per point allows."""
     from scipy.spatial import cKDTree
 
-    P = np.ascontiguousarray(points, dtype=float)
-    k = min(int(k), len(P))
-    d, _ = cKDTree(P).query(P, k=k, workers=workers)
-    return 0.5 * (d[:, -1] if d.ndim == 2 else d)
+    n = len(P)
+    span = np.ptp(P, axis=0)
+    floor = float(np.prod(np.maximum(span, 1e-12 * max(span.max(), 1e-300)))
+                  / (max_cells_per_point * n)) ** (1.0 / 3.0)
+    perm = np.random.default_rng(0).permutation(n)
+    m = max(n // k, 1)
+    sub, probes = perm[:m], perm[m:m + 2048]
+    est = 0.0
+    if len(probes):
+        est = float(np.median(cKDTree(P[sub]).query(P[probes], k=1)[0]))
+    cell = max(1.5 * est, floor)
+    return cell if cell > 0 else 1.0
+
+
+def _cells(P: np.ndarray, cell: float, max_cells: int = 64_000_000):
+    """Sort points into cubic cells of side ``cell``: -> (order, starts, dims, lo, cell), cell c
+    holding the points order[starts[c]:starts[c + 1]] (row-major cell index)."""
+    lo = P.min(axis=0) - 1e-9 * cell
+    dims = np.maximum(np.ceil((P.max(axis=0) - lo) / cell).astype(np.int64), 1)
+    ncell = int(dims.prod())
+    if ncell > max_cells:
+        raise ValueError("support too small for the extent of the points (grid too large)")
+    ijk = np.minimum(((P - lo) / cell).astype(np.int64), dims - 1)
+    key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+    starts = np.zeros(ncell + 1, dtype=np.int64)
+    np.cumsum(np.bincount(key, minlength=ncell), out=starts[1:])
+    return _k.counting_order(key, starts), starts, dims, lo, float(cell)
 
 
 def apss_curvature(
@@ -226,30 +273,17 @@ def apss_curvature(
         evaluate = where & _voxel_representatives(P, eval_spacing * float(np.median(h)))
     where_idx = np.flatnonzero(evaluate).astype(np.int64)
 
-    # Uniform grid on the largest support, points sorted by cell.
-    cell = (1.0 + _k.GATHER_MARGIN) * float(h.max())  # >= largest support + gather margin
-    lo = P.min(axis=0) - 1e-9 * cell
-    dims = np.maximum(np.ceil((P.max(axis=0) - lo) / cell).astype(np.int64), 1)
-    ijk = np.minimum(((P - lo) / cell).astype(np.int64), dims - 1)
-    key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
-    order = np.argsort(key, kind="stable")
-    skey = key[order]
-    ncell = int(dims.prod())
-    if ncell > 64_000_000:
-        raise ValueError("support too small for the extent of the points (grid too large)")
-    starts = np.searchsorted(skey, np.arange(ncell + 1)).astype(np.int64)
-    Ps, Ns, Hs = P[order], Nn[order], h[order]
+    grid = _grid(P, h)
+    Ps, Ns, Hs = P[grid.order], Nn[grid.order], h[grid.order]
     inv = np.empty(n, dtype=np.int64)
-    inv[order] = np.arange(n)
+    inv[grid.order] = np.arange(n)
     q = np.sort(inv[where_idx])  # query in cell order for locality
-    max_cell = int(np.diff(starts).max())
-
     out = _k.apss_all(
-        Ps, Ns, Hs, r[order], starts, dims, lo, cell, q, max_cell,
-        float(tol), int(max_iterations), float(beta), MIN_NEIGHBOURS,
+        Ps, Ns, Hs, r[grid.order], grid.starts, grid.dims, grid.lo, grid.cell, grid.hcell, q,
+        grid.capacity, float(tol), int(max_iterations), float(beta), MIN_NEIGHBOURS,
     )
     Hq, Kq, k1q, k2q, nq, yq, nnb, off, iters = out
-    idx = order[q]
+    idx = grid.order[q]
     mean = np.full(n, np.nan)
     gauss = np.full(n, np.nan)
     K1 = np.full(n, np.nan)
@@ -267,10 +301,42 @@ def apss_curvature(
     return Curvature(mean, gauss, K1, K2, normal, proj, h, nn, co, it, fs, evaluate)
 
 
+@dataclass(frozen=True)
+class _Grid:
+    """Points sorted into cubic cells: cell c holds the points order[starts[c]:starts[c + 1]]."""
+
+    order: np.ndarray
+    starts: np.ndarray
+    dims: np.ndarray
+    lo: np.ndarray
+    cell: float
+    hcell: np.ndarray
+    capacity: int
+
+
+def _grid(P: np.ndarray, h: np.ndarray) -> _Grid:
+    """Cells of (1 + gather margin) x the largest support, with each cell's largest support
+    (``hcell``) and the most points any 3 x 3 x 3 block holds (``capacity``, the size of a
+    gather buffer)."""
+    order, starts, dims, lo, cell = _cells(P, (1.0 + _k.GATHER_MARGIN) * float(h.max()))
+    counts = np.diff(starts)
+    full = np.flatnonzero(counts)
+    hcell = np.zeros(len(counts))
+    hcell[full] = np.maximum.reduceat(h[order], starts[full])
+    box = counts.reshape(tuple(dims))
+    for ax in range(3):  # sum over the 3 cells along each axis
+        pad = [(1, 1) if a == ax else (0, 0) for a in range(3)]
+        c = np.pad(box, pad)
+        box = sum(np.take(c, np.arange(o, o + box.shape[ax]), axis=ax) for o in range(3))
+    return _Grid(order, starts, dims, lo, cell, hcell, max(int(box.max()), 1))
+
+
 def _voxel_representatives(P: np.ndarray, voxel: float) -> np.ndarray:
     """One point per occupied voxel (the first in input order) -> (n,) bool mask."""
     ijk = np.floor((P - P.min(axis=0)) / voxel).astype(np.int64)
-    _, first = np.unique(ijk, axis=0, return_index=True)
+    dims = ijk.max(axis=0) + 1
+    key = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]  # 1-D: a faster unique than rows
+    _, first = np.unique(key, return_index=True)
     m = np.zeros(len(P), bool)
     m[first] = True
     return m
@@ -278,15 +344,15 @@ def _voxel_representatives(P: np.ndarray, voxel: float) -> np.ndarray:
 
 def _interpolate(P, src, dst, scalars, normal, nn, k=6):
     """Inverse-distance interpolation of per-vertex values from src to dst vertices."""
-    from scipy.spatial import cKDTree
-
     si = np.flatnonzero(src)
     di = np.flatnonzero(dst)
     if len(si) == 0:
         return
     k = min(k, len(si))
-    d, j = cKDTree(P[si]).query(P[di], k=k, workers=-1)
-    d, j = d.reshape(len(di), k), j.reshape(len(di), k)
+    S = P[si]
+    order, starts, dims, lo, cell = _cells(S, _knn_cell(S, k))
+    d, j = _k.knn(P[di], S[order], starts, dims, lo, cell, k, False)
+    j = order[j]
     w = 1.0 / (d + 1e-12 * (d.max() + 1.0)) ** 2
     w /= w.sum(axis=1, keepdims=True)
     for arr in scalars:

@@ -123,3 +123,36 @@ def test_eval_spacing_interpolates_at_small_cost():
     e_fast = np.median(np.abs(fast.mean - S.H)) / k
     # measured (benchmarks/results/scan_apss.md): interpolation does not add error under noise
     assert e_fast < 1.1 * e_full
+
+
+@pytest.mark.parametrize("cloud", ["uniform", "planar", "duplicates", "two clusters", "tiny"])
+def test_point_radii_equal_a_kd_tree(cloud):
+    """The grid search is exact: the same 16th-neighbour distances as scipy's KD-tree, also
+    on a flat cloud (a degenerate grid axis), repeated points, far-apart clusters (empty
+    cells between) and fewer points than the rank."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(3)
+    P = {"uniform": lambda: rng.random((4000, 3)),
+         "planar": lambda: np.c_[rng.random((4000, 2)) * 50, np.zeros(4000)],
+         "duplicates": lambda: np.repeat(rng.random((200, 3)), 12, axis=0),
+         "two clusters": lambda: np.r_[rng.random((300, 3)), 500 + rng.random((300, 3))],
+         "tiny": lambda: rng.random((9, 3))}[cloud]()
+    ref = 0.5 * cKDTree(P).query(P, k=min(16, len(P)))[0][:, -1]
+    np.testing.assert_array_equal(point_radii(P), ref)
+
+
+def test_knn_finds_the_kd_tree_neighbours_also_for_queries_off_the_grid():
+    from scipy.spatial import cKDTree
+
+    from scan import _apss_kernel
+    from scan.apss import _cells, _knn_cell
+
+    rng = np.random.default_rng(4)
+    S = rng.random((3000, 3)) * [40, 40, 2]
+    Q = rng.random((500, 3)) * [60, 60, 10] - [10, 10, 4]  # some outside the points' box
+    order, starts, dims, lo, cell = _cells(S, _knn_cell(S, 6))
+    d, j = _apss_kernel.knn(Q, S[order], starts, dims, lo, cell, 6, False)
+    dr, jr = cKDTree(S).query(Q, k=6)
+    np.testing.assert_allclose(d, dr, rtol=1e-12)
+    np.testing.assert_array_equal(order[j], jr)
