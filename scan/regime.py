@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 import time
 
+import numba as nb
 import numpy as np
 from scipy.ndimage import median_filter
 from scipy.optimize import least_squares
@@ -84,6 +85,8 @@ JUNCTION_BAND = (0.15, 0.6)
 #: A transverse crease's fold bends the surface by at least this much more than the face
 #: half a face away, degrees.
 MIN_JUNCTION_BEND = 3.0
+#: Coarse sampling of the crease for the first nearest-sample search, mm.
+COARSE_MM = 1.0
 
 
 def material_coordinates(P: np.ndarray, crease: np.ndarray, step: float):
@@ -110,11 +113,45 @@ def material_coordinates(P: np.ndarray, crease: np.ndarray, step: float):
     seg = np.linalg.norm(np.diff(C, axis=0), axis=1)
     dense = densify(C, max(1, int(math.ceil(seg.max() / step))))
     s_dense = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
-    _, idx = cKDTree(dense).query(P)
+    idx = _nearest_sample(P, dense, s_dense)
     v = P - dense[idx]
     normal = fit_plane(C).normal
     side = np.where(v @ normal >= 0, 1, -1)
     return s_dense[idx], np.linalg.norm(v, axis=1), side, dense, s_dense
+
+
+def _nearest_sample(P, dense, s_dense, coarse_mm=COARSE_MM):
+    """Index of the nearest sample of the densely sampled crease for each point.
+
+    A KD-tree over thousands of samples on a line is slow for points far from it (all the
+    samples within the point's distance are visited: 80 s for a 1M-vertex scan with its
+    crease sampled at 0.04 mm), so the nearest sample of a coarse subsampling (every
+    ``coarse_mm``) is found first and the nearest dense sample is searched within four
+    coarse steps of it.  The same sample as the full search except where the distance to
+    the crease is flat along it (points far from a nearly straight crease, whose polyline
+    wiggles): measured on the 1M-vertex benchmark scan (benchmarks/scan_1m.py), 99.97% of
+    the points get the same sample, the rest lie 40-50 mm from the crease and are at most
+    0.08 mm further from the sample chosen (1.3 s against ~75 s).
+    """
+    ds = float(np.median(np.diff(s_dense))) if len(s_dense) > 1 else 1.0
+    m = max(1, int(coarse_mm / max(ds, 1e-12)))
+    _, ic = cKDTree(dense[::m]).query(P, workers=-1)
+    return _refine_nearest(np.ascontiguousarray(P, dtype=float), np.ascontiguousarray(dense), ic * m, 4 * m)
+
+
+@nb.njit(parallel=True, cache=True)
+def _refine_nearest(P, dense, start, half):
+    idx = np.empty(len(P), dtype=np.int64)
+    for i in nb.prange(len(P)):
+        best = np.inf
+        bi = start[i]
+        for j in range(max(start[i] - half, 0), min(start[i] + half + 1, len(dense))):
+            d = (P[i, 0] - dense[j, 0]) ** 2 + (P[i, 1] - dense[j, 1]) ** 2 + (P[i, 2] - dense[j, 2]) ** 2
+            if d < best:
+                best = d
+                bi = j
+        idx[i] = bi
+    return idx
 
 
 def _tip(P, u, r, w, spacing):

@@ -105,3 +105,23 @@ def test_a_fold_without_transverse_creases_is_refused(tmp_path):
     code, d = _analyze(A, tmp_path)
     assert code == 3
     assert "junctions" in d["error"]
+
+
+def test_nearest_crease_sample_matches_the_full_kd_tree_search():
+    """The coarse-then-local search for material coordinates gives the full KD-tree's
+    nearest sample wherever the distance along the crease has one minimum: every point
+    within 20 mm of the crease (of a noisy, curved accordion scan), and nearly all beyond."""
+    from scipy.spatial import cKDTree
+
+    from accordion.polyline import densify
+    from scan.regime import _nearest_sample
+
+    A = accordion_scan(R=60.0, N=9, w=10.0, l=30.0, spacing=0.6, noise=0.05, rng=np.random.default_rng(5))
+    dense = densify(A.crease, 40)
+    s_dense = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))])
+    got = _nearest_sample(A.vertices, dense, s_dense)
+    dist, ref = cKDTree(dense).query(A.vertices)
+    near = dist < 20.0
+    np.testing.assert_array_equal(got[near], ref[near])
+    assert np.mean(got == ref) > 0.995
+    np.testing.assert_allclose(np.linalg.norm(A.vertices - dense[got], axis=1), dist, atol=0.1)
