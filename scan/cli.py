@@ -155,11 +155,16 @@ def _handler(args, out) -> dict:
             log.info("read %s: %d vertices, %s faces", path, len(raws[-1].vertices),
                      "no" if raws[-1].faces is None else len(raws[-1].faces))
         if len(raws) > 1:
-            from .register import fuse_scans
+            from .register import RegistrationError, fuse_scans
 
-            raw, regs = fuse_scans(raws)
+            try:
+                raw, regs = fuse_scans(raws)
+            except RegistrationError as exc:
+                raise AnalysisError(str(exc)) from None
             registration = [{"scan": str(p), "fitness": r.fitness, "rmse_mm": r.rmse_mm,
-                             "transform": r.transform} for p, r in zip(args.mesh, regs, strict=True)]
+                             "icp_distance_mm": r.icp_distance_mm, "n_hypotheses": r.n_hypotheses,
+                             "n_distinct": r.n_distinct, "transform": r.transform}
+                            for p, r in zip(args.mesh, regs, strict=True)]
             log.info("fused %d scans: %d vertices", len(raws), len(raw.vertices))
         else:
             raw = raws[0]
