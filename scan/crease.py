@@ -23,8 +23,10 @@ Two stages:
    ``WIDE_AGREE`` standard errors.  A cross-section whose flanks bend by less than
    ``MIN_FOLD_DEG`` is not a crease and is dropped.  After the extension past holes and
    ends the whole crease is sectioned again densely, smoothed along itself (a local
-   quadratic over ``SMOOTH_SUPPORTS`` supports) and carried on straight to the surface's
-   ends (:func:`_to_ends`; the paper's R weighs the ends most).
+   quadratic over ``SMOOTH_SUPPORTS`` supports), its component normal to its SVD plane
+   smoothed robustly over ``LATERAL_SUPPORTS`` supports (:func:`_robust_lateral`), and
+   carried on straight to the surface's ends (:func:`_to_ends`; the paper's R weighs the
+   ends most).
 
 The result is refused (``success=False``) when no ridge, too short a ridge (or, with the
 pattern known, one whose length is far from (N+1) w), too gentle a fold, or a rough path
@@ -38,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from accordion.plane import fit_plane
 from accordion.polyline import resample
 
 __all__ = ["CreaseTrace", "extract_crease"]
@@ -87,6 +90,9 @@ DESPIKE_Z = 4.0
 DESPIKE_MIN_SPACINGS = 1.0
 #: Final smoothing of the crease points: a local quadratic over this many supports either side.
 SMOOTH_SUPPORTS = 0.5
+#: Robust smoothing of the crease's component normal to its SVD plane: a Tukey-weighted local
+#: quadratic over this many supports either side (:func:`_robust_lateral`).
+LATERAL_SUPPORTS = 2.0
 #: Straight continuation of the crease to the surface's end: at most this many supports.
 MAX_END_SUPPORTS = 1.5
 END_FIT_SUPPORTS = 0.75
@@ -522,6 +528,50 @@ def _smooth_along(pts, half_width):
     return out
 
 
+def _robust_lateral(pts, half_width, c=4.685, iterations=5):
+    """Smooth the crease's coordinate normal to its SVD plane robustly along the crease.
+
+    The central crease of an accordion is nearly planar (a simulated state, N=5 l=30
+    w=14.3 Psi0=120: 0.06 mm RMS out of its plane), while the cross-sections next to a
+    junction put the apex sideways by up to 0.5 mm over 2-3 mm of crease (measured on
+    scans of that state; not at holes, and not seen on the idealised folds).  Each point's
+    out-of-plane coordinate is replaced by a local quadratic in arc length over
+    ``half_width`` either side, fitted with Tukey's biweight (c = 4.685 MADs; iteratively
+    reweighted least squares), which leaves such short excursions out and follows the
+    slow out-of-plane drift of a real crease.  Measured (``benchmarks/scan_crease.py``,
+    half width 2 supports) on scans of two simulated states: 95th percentile 0.26 -> 0.15
+    and 0.29 -> 0.27 mm, worst point 0.71 -> 0.44 and 0.75 -> 0.53 mm; idealised folds,
+    worst 0.41 -> 0.29 mm (docs/scan_accuracy.md).
+    """
+    n = len(pts)
+    if n < 8 or half_width <= 0:
+        return pts
+    pl = fit_plane(pts)
+    o = (pts - pl.centroid) @ pl.normal
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    new = o.copy()
+    for i in range(n):
+        j = np.flatnonzero(np.abs(s - s[i]) <= half_width)
+        if len(j) < 6:
+            continue
+        x = s[j] - s[i]
+        A = np.column_stack([np.ones_like(x), x, x * x])
+        wt = np.ones(len(j))
+        for _ in range(iterations):
+            sw = np.sqrt(wt)
+            coef = np.linalg.lstsq(A * sw[:, None], o[j] * sw, rcond=None)[0]
+            r = o[j] - A @ coef
+            scale = 1.4826 * float(np.median(np.abs(r)))
+            if not scale > 0:
+                break
+            u = r / (c * scale)
+            wt = np.where(np.abs(u) < 1.0, (1.0 - u * u) ** 2, 0.0)
+            if wt.sum() < 3:
+                break
+        new[i] = coef[0]
+    return pts + (new - o)[:, None] * pl.normal
+
+
 def _despike(pts, spacing, passes=2):
     """Drop crease points far from a quadratic through their neighbours."""
     for _ in range(passes):
@@ -774,6 +824,9 @@ def extract_crease(
                                   f"their local fit, > {MAX_ROUGHNESS:g} x the {rho:.2g} mm scale)",
                            trace=tr, fold_deg=fold, sign=sign)
     pts = _smooth_along(pts, SMOOTH_SUPPORTS * rho)
+    # before the continuation to the ends, which then follows the corrected tangents
+    # (measured: after it, 4/8 instead of 5/8 N=5 state scans within 0.3 mm, worst N=7 0.72 mm)
+    pts = _robust_lateral(pts, LATERAL_SUPPORTS * rho)
     head, tail, ends_mm = _to_ends(P, tree_all, pts, rho, spacing, step_dense)
     pts = np.vstack([head, pts, tail])
     warnings = []

@@ -113,13 +113,27 @@ def test_a_crease_traced_only_in_part_is_refused(state, tmp_path, capsys):
     assert "covers" in r["error"]
 
 
-@pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states the crease points next to "
-                   "the junctions (transverse creases as sharp as the central one) stray 0.3-0.75 mm from the "
-                   "true crease (median 0.08 mm, R within 1%: benchmarks/results/scan_crease.md)")
 def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_path, capsys):
+    """Seed 1: R within 2% and every crease point within 0.3 mm (issue 6).  Measured: max
+    0.39 mm before the robust out-of-plane smoothing of the crease (scan.crease.
+    _robust_lateral), 0.18 mm after."""
     from scipy.spatial import cKDTree
 
     A, code, r = _analyze(state, tmp_path, capsys, 1)
     assert code == 0
     assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
     assert cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0].max() < 0.3
+
+
+@pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states a few crease points next to "
+                   "the junctions still stray beyond 0.3 mm (benchmarks/results/scan_crease.md: within 0.3 mm on "
+                   "5/8 scans of this state, worst 0.44 mm; 1/7 of the N=7 w=10 state, worst 0.53 mm)")
+def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path, capsys):
+    from scipy.spatial import cKDTree
+
+    worst = 0.0
+    for seed in range(1, 11):
+        A, code, r = _analyze(state, tmp_path, capsys, seed)
+        if code == 0:
+            worst = max(worst, cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0].max())
+    assert worst < 0.3
