@@ -340,14 +340,6 @@ def _arc_trace(C, W, rho, expected_length, rng, n_trials: int = 600):
     if best is None:
         return None
     _, idx, s = best
-    # Arc length on the circle refitted to the winning consensus set (weighted algebraic
-    # fit in the set's own plane), not on the circle through the three sampled points:
-    # several triples give the same set with scores equal to rounding, and which one won
-    # decided the trace (measured: a 5e-16 change of the weights moved one scan's crease
-    # from 78.8 to 72.8 mm).  Now the trace depends on the set alone.
-    s = _arc_positions(C[idx], W[idx])
-    order = np.argsort(s)
-    idx, s = idx[order], s[order]
     edges = np.arange(s[0], s[-1] + 0.5 * rho, 0.5 * rho)
     pts = []
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):
@@ -356,25 +348,6 @@ def _arc_trace(C, W, rho, expected_length, rng, n_trials: int = 600):
             w = W[idx[m]]
             pts.append((w[:, None] * C[idx[m]]).sum(0) / w.sum())
     return np.array(pts) if len(pts) >= 3 else None
-
-
-def _arc_positions(X, w):
-    """Arc length (mm) of points along the circle fitted to them (weighted Kasa fit in their
-    SVD plane; a line's points get their coordinate along it)."""
-    pl = fit_plane(X)
-    U = (X - pl.centroid) @ pl.basis.T
-    A = np.column_stack([U, np.ones(len(U))])
-    sw = np.sqrt(w / w.max())
-    sol = np.linalg.lstsq(A * sw[:, None], (U ** 2).sum(1) * sw, rcond=None)[0]
-    c = 0.5 * sol[:2]
-    r2 = sol[2] + c @ c
-    span = float(np.ptp(U[:, 0])) + float(np.ptp(U[:, 1]))
-    if not (r2 > 0) or math.sqrt(r2) > 1e3 * max(span, 1e-9):
-        return U[:, 0] if np.ptp(U[:, 0]) >= np.ptp(U[:, 1]) else U[:, 1]
-    D = U - c
-    mid = math.atan2(float(D[:, 1].mean()), float(D[:, 0].mean()))
-    ang = (np.arctan2(D[:, 1], D[:, 0]) - mid + np.pi) % (2 * np.pi) - np.pi  # centred on the set
-    return ang * math.sqrt(r2)
 
 
 def _robust_sigma(r):

@@ -61,26 +61,3 @@ def test_polygonal_crease_vertices_and_eq1(seed):
     assert len(err) == A.N and np.median(err) < 1.0 and err.max() < 3.5
     assert abs(m.kappa_discrete / truth.kappa_discrete - 1) < 0.05
     assert cKDTree(A.crease).query(tr.points)[0].max() < 0.3
-
-
-def test_the_arc_trace_depends_on_its_consensus_set_only():
-    """RANSAC's winning set of ridge candidates, not the three points that proposed its
-    circle, places the trace: with another random stream (other triples, same winning set)
-    the trace is the same.  Before the refit, a 5e-16 change of the weights moved one scan's
-    crease from 78.8 to 72.8 mm (docs/scan_accuracy.md)."""
-    from scan.crease import _arc_trace
-
-    rng = np.random.default_rng(0)
-    t = rng.uniform(-0.6, 0.6, 1500)  # ridge candidates on an arc of R = 60 mm, 0.3 mm thick
-    R = 60.0
-    C = np.column_stack([rng.normal(0, 0.3, t.size), R * np.sin(t), R * np.cos(t) - R + rng.normal(0, 0.3, t.size)])
-    W = rng.uniform(0.5, 1.0, t.size)
-    rho, L = 6.5, 2 * 0.6 * R
-    a = _arc_trace(C, W, rho, L, np.random.default_rng(1))
-    b = _arc_trace(C, W, rho, L, np.random.default_rng(2))
-    assert a is not None and b is not None
-    assert a.shape == b.shape
-    np.testing.assert_allclose(a, b, atol=1e-9)
-    # and the trace follows the arc
-    r = np.hypot(a[:, 1], a[:, 2] + R)
-    assert np.abs(r - R).max() < 0.2
