@@ -110,7 +110,7 @@ class Curvature:
         return 2.0 * self.mean
 
 
-def point_radii(points: np.ndarray, k: int = RADIUS_NEIGHBOUR, workers: int = -1) -> np.ndarray:
+def point_radii(points: np.ndarray, k: int = RADIUS_NEIGHBOUR) -> np.ndarray:
     """MeshLab's per-point radius: half the distance to the k-th nearest point.
 
     Parameters
@@ -118,8 +118,6 @@ def point_radii(points: np.ndarray, k: int = RADIUS_NEIGHBOUR, workers: int = -1
     points : (n, 3) float ndarray
     k : int
         Neighbour rank, the point itself counted (MeshLab: 16).
-    workers : int
-        Unused (kept for compatibility); the search runs on all cores (numba).
 
     Returns
     -------
@@ -128,11 +126,10 @@ def point_radii(points: np.ndarray, k: int = RADIUS_NEIGHBOUR, workers: int = -1
 
     Notes
     -----
-    Exact k-th nearest distances from a grid search that widens until the k-th distance is
-    within the searched block (``scan._apss_kernel.knn``), on cells of 1.5 x an
-    estimate of that distance; equal to scipy's ``cKDTree.query`` (tests/scan/test_apss.py)
-    and, measured on a noisy torus, 0.18 / 1.73 s -> see docs/scan_accuracy.md at 100k / 1M
-    vertices.
+    Exact k-th nearest distances from a grid search on all cores that widens until the k-th
+    distance is within the searched block (``scan._apss_kernel.knn``), on cells of 1.5 x an
+    estimate of that distance; equal to scipy's ``cKDTree.query`` (tests/scan/test_apss.py),
+    which took 0.18 / 1.7 s against 0.07 / 0.9 s on a noisy torus of 100k / 1M vertices.
     """
     P = np.ascontiguousarray(points, dtype=float)
     n = len(P)
