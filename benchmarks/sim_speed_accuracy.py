@@ -32,7 +32,9 @@ GEOMETRIES = [
 ]
 # (label, resolution, h_mm as a multiple of w or None)
 RESOLUTIONS = [("coarse", "coarse", None), ("h=w/1.5", None, 1 / 1.5), ("h=w/2.2", None, 1 / 2.2),
-               ("medium", "medium", None)]
+               ("medium", "medium", None), ("fine", "fine", None)]
+# the speed targets: N=13 l=60 w=14.3 at coarse (< 1 s) and medium (< 30 s)
+TARGET = (dict(N=13, l=60.0, w=14.3), [("coarse", "coarse", None), ("medium", "medium", None)])
 
 
 def run_one(geom, label, resolution, h_rel, timeout):
@@ -42,7 +44,7 @@ def run_one(geom, label, resolution, h_rel, timeout):
     res = simulate(p, resolution or "medium", h_mm=h_mm, timeout=timeout)
     wall = time.perf_counter() - t0
     R = measure_R(res)[0].R if res.success else math.nan
-    h_eff = p.w / 3.0 if label == "medium" else (h_mm if h_mm is not None else max(p.l, p.w))
+    h_eff = {"medium": p.w / 3.0, "fine": p.w / 6.0}.get(label, h_mm if h_mm is not None else max(p.l, p.w))
     return {"N": p.N, "l_mm": p.l, "w_mm": p.w, "resolution": label, "h_max_mm": h_eff,
             "n_dofs": res.model.n_dofs, "converged": res.success, "R_mm": R, "wall_s": wall,
             "newton_iterations": res.newton_iterations, "solver_s": res.t_solve, "assembly_s": res.t_eval,
@@ -52,12 +54,15 @@ def run_one(geom, label, resolution, h_rel, timeout):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="first geometry only")
-    ap.add_argument("--timeout", type=float, default=240.0, help="per run, s")
+    ap.add_argument("--timeout", type=float, default=400.0, help="per run, s")
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
     rows = []
-    for geom in GEOMETRIES[:1] if args.quick else GEOMETRIES:
-        for label, resolution, h_rel in RESOLUTIONS:
+    cases = [(g, RESOLUTIONS) for g in (GEOMETRIES[:1] if args.quick else GEOMETRIES)]
+    if not args.quick:
+        cases.append(TARGET)
+    for geom, resolutions in cases:
+        for label, resolution, h_rel in resolutions:
             r = run_one(geom, label, resolution, h_rel, args.timeout)
             rows.append(r)
             print(", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items()),
@@ -72,8 +77,8 @@ def main():
 def _plot(rows):
     from accordion.plots import figure
 
-    fig = figure(figsize=(10, 4), dpi=110)
-    ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    fig = figure(figsize=(14, 4), dpi=110)
+    ax1, ax2, ax3 = (fig.add_subplot(1, 3, i) for i in (1, 2, 3))
     for key in sorted({(r["N"], r["l_mm"], r["w_mm"]) for r in rows}):
         sel = [r for r in rows if (r["N"], r["l_mm"], r["w_mm"]) == key and r["converged"]]
         if not sel:
@@ -83,6 +88,7 @@ def _plot(rows):
         t = np.array([r["wall_s"] for r in sel])
         ax1.loglog(d, t, "o-", label=lab)
         ax2.plot([r["h_max_mm"] / r["w_mm"] for r in sel], [r["R_mm"] for r in sel], "o-", label=lab)
+        ax3.semilogx(d, [100 * r["solver_share"] for r in sel], "o-", label=lab)
     ax1.set_xlabel("free DOFs")
     ax1.set_ylabel("wall time (s)")
     ax1.set_title("time vs DOFs (2 shared cores)")
@@ -91,6 +97,9 @@ def _plot(rows):
     ax2.set_xlabel("largest element size / w (coarse: one cell per face)")
     ax2.set_ylabel("R (mm)")
     ax2.set_title("R vs resolution")
+    ax3.set_xlabel("free DOFs")
+    ax3.set_ylabel("time in the sparse LDL^T solver (%)")
+    ax3.set_title("linear solver share of wall time")
     fig.tight_layout()
     fig.savefig(OUT / "sim_speed_accuracy.png")
 

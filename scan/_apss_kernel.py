@@ -19,15 +19,10 @@ gather skips cells beyond their largest support.  Kernel seconds at 100k / 1M ve
 from __future__ import annotations
 
 import math
-import os
 
-import numba as nb
 import numpy as np
 
-if "NUMBA_THREADING_LAYER" not in os.environ:
-    # TBB here is too old and numba warns about it at the first parallel call; the OpenMP
-    # or workqueue layers are enough for one flat prange.
-    nb.config.THREADING_LAYER_PRIORITY = ["omp", "workqueue", "tbb"]
+from accordion._numba import nb
 
 GATHER_MARGIN = 0.1  # regather when the projection moved further than this x support
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from ._kernels import scatter_add
 from .bending import bending_matrix
 from .hinge import fold_angle_derivatives, hinge_energy
 from .membrane import membrane_energy, rest_shape
@@ -206,7 +207,11 @@ def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=Non
     indptr = np.zeros(ndof + 1, np.int64)
     np.add.at(indptr, r + 1, 1)
     indptr = np.cumsum(indptr)
-    return (keep, inv.ravel(), c, indptr, len(uniq))
+    inv = inv.ravel()
+    # where each element-matrix entry goes in the CSR data (-1: a fixed row or column)
+    target = np.full(len(keep), -1, np.int64)
+    target[keep] = inv[:int(keep.sum())]
+    return (target, inv[int(keep.sum()):], c, indptr, len(uniq))
 
 
 def hinge_angles(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -250,12 +255,13 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     h = mesh.hinges[model.creases]
     kinds = mesh.hinge_kind[model.creases]
     scale = np.where(kinds == CENTRAL, s_central, s_transverse)
-    dat = fold_angle_derivatives(x[h[:, 0]], x[h[:, 1]], x[h[:, 2]], x[h[:, 3]], hessian=order >= 2)
+    dat = fold_angle_derivatives(x[h[:, 0]], x[h[:, 1]], x[h[:, 2]], x[h[:, 3]], hessian=order >= 2,
+                                 gradient=order >= 1)
     eh, gh, Hh = hinge_energy(dat, model.K_hinge, scale * model.phi_c_hinge, order)
     g = mesh.ghosts
     gscale = np.where(mesh.ghost_kind == CENTRAL, s_central, s_transverse)
     datg = fold_angle_derivatives(x[g[:, 0]], x[g[:, 1]], x[g[:, 2]], _mirror(model, x[g[:, 2]]),
-                                  hessian=order >= 2)
+                                  hessian=order >= 2, gradient=order >= 1)
     eg, gg, Hg = hinge_energy(datg, model.K_ghost, gscale * model.phi_c_ghost, order)
     xf = x.ravel()
     Kx = model.K_bend @ xf
@@ -286,12 +292,15 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
         return Evaluation(total, by_kind, grad, None)
     if len(g):
         Hg = np.einsum("ai,gab,bj->gij", _P_GHOST, Hg, _P_GHOST)
-    keep, inv, cols, indptr, nnz = model._pattern
-    vals = np.concatenate([Hm.ravel(), Hh.ravel(), Hg.ravel()] + ([Hp.ravel()] if model.plate is not None
-                                                                    else []))[keep]
-    data = np.bincount(inv, weights=np.concatenate([vals, np.zeros(len(model.fixed))]), minlength=nnz)
+    target, fixed_pos, cols, indptr, nnz = model._pattern
+    data = np.zeros(nnz)
+    offset = 0
+    for block in (Hm, Hh, Hg, Hp):
+        offset = scatter_add(data, target, np.ascontiguousarray(block, float).reshape(-1), offset)
     if len(model.fixed):
         # unit rows for the fixed DOFs, scaled like the rest of the matrix
-        data[inv[len(vals):]] = float(np.mean(np.abs(data))) or 1.0
-    H = sp.csr_matrix((data, cols, indptr), shape=(ndof, ndof)) + model.K_bend_free
+        data[fixed_pos] = float(np.mean(np.abs(data))) or 1.0
+    H = sp.csr_matrix((data, cols, indptr), shape=(ndof, ndof))
+    if model.K_bend_free.nnz:
+        H = H + model.K_bend_free
     return Evaluation(total, by_kind, grad, H)

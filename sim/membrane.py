@@ -7,12 +7,18 @@ W = A t (mu E:E + lambda/2 tr(E)^2) with lambda = E nu / (1 - nu^2), mu = E / 2(
 plane-stress lambda is the 2-D reduction of the isotropic law).  It is exact for rigid
 motions (zero energy and force) and reduces to linear isotropic elasticity at small strain.
 
+Energy, gradient and Hessian are evaluated one triangle per iteration by the numba kernel
+sim._kernels.membrane_kernel (until 2026-12-12 numpy einsums: the same numbers to 3e-16,
+3.8x slower on the N=13 l=60 medium mesh).
+
 Units: lengths mm, moduli MPa, energies N mm.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from ._kernels import membrane_kernel
 
 __all__ = ["lame_plane_stress", "rest_shape", "membrane_energy"]
 
@@ -71,28 +77,7 @@ def membrane_energy(x: np.ndarray, faces: np.ndarray, G: np.ndarray, area: np.nd
     hess : (m, 9, 9) float ndarray, N/mm, or None
     """
     lam, mu = lame_plane_stress(E, nu)
-    xe = x[faces]  # (m, 3 nodes, 3)
-    F = np.einsum("mni,mna->mia", xe, G)
-    C = np.einsum("mia,mib->mab", F, F)
-    Eg = 0.5 * (C - np.eye(2))
-    tr = Eg[:, 0, 0] + Eg[:, 1, 1]
-    At = area * t
-    energy = At * (mu * np.einsum("mab,mab->m", Eg, Eg) + 0.5 * lam * tr**2)
-    if order == 0:
-        return energy, None, None
-    S = 2 * mu * Eg + lam * tr[:, None, None] * np.eye(2)
-    FS = np.einsum("mia,mab->mib", F, S)
-    grad = At[:, None] * np.einsum("mia,mna->mni", FS, G).reshape(-1, 9)
-    if order == 1:
-        return energy, grad, None
-    GSG = np.einsum("mna,mab,mkb->mnk", G, S, G)
-    GG = np.einsum("mna,mka->mnk", G, G)
-    FF = np.einsum("mia,mja->mij", F, F)
-    P = np.einsum("mna,mia->mni", G, F)
-    eye = np.eye(3)
-    K = (np.einsum("mnk,ij->mnikj", GSG, eye)
-         + mu * np.einsum("mki,mnj->mnikj", P, P)
-         + mu * np.einsum("mnk,mij->mnikj", GG, FF)
-         + lam * np.einsum("mni,mkj->mnikj", P, P))
-    hess = At[:, None, None] * K.reshape(-1, 9, 9)
-    return energy, grad, hess
+    e, g, H = membrane_kernel(np.ascontiguousarray(x, float), np.ascontiguousarray(faces, np.int64),
+                              np.ascontiguousarray(G, float), np.ascontiguousarray(area, float),
+                              float(lam), float(mu), float(t), int(order))
+    return e, (g if order >= 1 else None), (H if order >= 2 else None)

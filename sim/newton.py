@@ -1,9 +1,13 @@
 """Newton's method with a backtracking line search and a sparse direct solver.
 
-Each iteration solves H d = -g with SuperLU (``scipy.sparse.linalg.splu``, MMD on A^T + A
-with diagonal pivoting, see :func:`superlu_solve`; PARDISO would be 2-4x faster per
-research/simulators.md but pulls a several-hundred-MB MKL wheel, and the factorisation is
-not the bottleneck at the sizes we run).
+Each iteration solves H d = -g with a sparse LDL^T factorisation (QDLDL, Stellato et al.,
+the OSQP project's solver; :class:`LDLSolver`: AMD ordering and symbolic analysis done once
+per sparsity pattern, only the numeric factorisation per iteration), falling back to
+SuperLU (:func:`superlu_solve`) when a pivot vanishes or the residual is poor.  Measured on
+the N=13 l=60 w=14.3 medium Hessian (3999 DOFs, 2026-12-12): QDLDL 24 ms per factorisation
+and solve, SuperLU 34 ms (MMD on A^T + A, diagonal pivots), cholespy/CHOLMOD 65 ms, RCM +
+LAPACK banded Cholesky 53 ms; PARDISO would be 2-4x faster per research/simulators.md but
+pulls a several-hundred-MB MKL wheel.
 When d is not a descent direction (H indefinite, e.g. near a saddle or a buckling point)
 the system is shifted, (H + lambda D) d = -g with D = |diag H| and lambda increased
 tenfold until d descends (Levenberg-Marquardt / Nocedal & Wright, Numerical Optimization,
@@ -25,7 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["NewtonResult", "newton", "superlu_solve"]
+__all__ = ["LDLSolver", "NewtonResult", "newton", "superlu_solve"]
 
 log = logging.getLogger("creaselab.sim")
 
@@ -91,6 +95,52 @@ def superlu_solve(H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
     except RuntimeError:
         pass
     return spla.splu(A, permc_spec="COLAMD").solve(b)
+
+
+class LDLSolver:
+    """Solve H x = b by a sparse LDL^T factorisation (QDLDL), reusing the symbolic analysis.
+
+    Newton's Hessians keep one sparsity pattern, so the ordering (AMD) and elimination tree
+    are computed at the first call and every later call with the same pattern only refactors
+    the values (``qdldl.Solver.update``).  No pivoting: when a pivot vanishes, the solution
+    is not finite or its relative residual exceeds 1e-8 (an indefinite matrix badly
+    factored without pivots), the system is solved by :func:`superlu_solve` instead.
+    """
+
+    def __init__(self):
+        self._solver = None
+        self._key = None
+        self._upper = None
+
+    def __call__(self, H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
+        import qdldl
+
+        A = H.tocsr() if sp.issparse(H) else sp.csr_matrix(H)
+        if not A.has_sorted_indices:
+            A = A.sorted_indices()
+        key = (A.shape, A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
+        if key != self._key:
+            # H is symmetric: the CSR arrays of its lower triangle are the CSC arrays of its
+            # upper triangle, which is what QDLDL factors (no transposition per iteration)
+            rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+            mask = A.indices <= rows
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[mask], minlength=A.shape[0]))])
+            self._upper = (mask, A.indices[mask], indptr)
+            self._solver = None
+        mask, indices, indptr = self._upper
+        U = sp.csc_matrix((A.data[mask], indices, indptr), shape=A.shape)
+        try:
+            if self._solver is not None:
+                self._solver.update(U, upper=True)
+            else:
+                self._solver = qdldl.Solver(U, upper=True)
+                self._key = key
+            x = self._solver.solve(b)
+            if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300):
+                return x
+        except (RuntimeError, ValueError):
+            self._solver = self._key = None
+        return superlu_solve(A, b)
 
 
 def newton(
@@ -184,10 +234,12 @@ def _descent_direction(H, g, solve, shift0=0.0):
     factorisations per iteration rather than a fresh search from zero.
     """
     diag = np.abs(H.diagonal())
-    D = sp.diags(np.where(diag > 0, diag, 1.0))
+    D = None
     shift = shift0 if shift0 > 1e-6 else 0.0
     gn = float(np.linalg.norm(g))
     for _ in range(MAX_SHIFTS):
+        if shift and D is None:
+            D = sp.diags(np.where(diag > 0, diag, 1.0))
         try:
             d = solve(H + shift * D if shift else H, -g)
         except RuntimeError:  # exactly singular

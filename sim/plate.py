@@ -13,9 +13,12 @@ II is the shape operator, so W is the Kirchhoff plate energy (Koiter's bending t
 Ciarlet, An Introduction to Differential Geometry with Applications to Elasticity, 2005,
 ch. 4): a cylinder of curvature c stores (B/2) c^2 per area at any angle to the grid
 (second-order finite differences are exact on quadratics), a twist tau stores
-B (1 - nu) tau^2.  W is invariant under rigid motions (II is).  The gradient is written in
-closed form (dn = (I - n n^T) dm / |m|) and its Jacobian (the Hessian) is computed exactly by
-forward-mode differentiation (sim.hinge._Dual), checked by finite differences in tests.
+B (1 - nu) tau^2.  W is invariant under rigid motions (II is).  The energy depends on the 27
+coordinates only through z = (X_u, X_v, X_uu, X_vv, X_uv); the gradient and the exact Hessian
+are written in closed form in z (dn = (I - n n^T) dm / |m|, sim._kernels.plate_kernel, numba,
+one stencil per iteration) and mapped back by the stencil's coefficients; both are checked by
+finite differences in tests.  (Until 2026-12-12 the Hessian was forward-mode differentiation
+of the gradient in 27 directions with numpy: the same numbers to 6e-16, 17x slower.)
 
 This replaces the quadratic isometric model of sim.bending on grid meshes: that model sees
 only (tr II)^2 and leaves twisting and saddle modes of a flat plate without bending
@@ -27,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .hinge import _cross, _dot, _Dual, _sqrt
+from ._kernels import plate_kernel
 
 __all__ = ["plate_stencils", "plate_energy"]
 
@@ -75,61 +78,6 @@ def plate_stencils(mesh) -> tuple[np.ndarray, np.ndarray]:
     return nodes, coef, 0.25 * (hE + hW) * (hN + hS)
 
 
-def _combine(coef_row, X):
-    """sum_j coef[:, j] X_j for a list X of 9 (dual or array) vectors."""
-    out = None
-    for j, Xj in enumerate(X):
-        cj = coef_row[:, j:j + 1]
-        if not np.any(cj):
-            continue
-        term = Xj.scale(cj) if isinstance(Xj, _Dual) else Xj * cj
-        out = term if out is None else out + term
-    return out
-
-
-def _gradient(X, coef, area, B, nu, dot, cross, sqrt):
-    """Energy pieces and the closed-form gradient for node lists X (arrays or duals)."""
-    Xu, Xv = _combine(coef[:, 0], X), _combine(coef[:, 1], X)
-    Xab = [_combine(coef[:, q], X) for q in (2, 3, 4)]
-    m = cross(Xu, Xv)
-    mn = sqrt(dot(m, m))
-    n = m / mn
-    II = [dot(a, n) for a in Xab]
-    tr = II[0] + II[1]
-    Ba = (B * area)[:, None]
-    w11 = _scale(tr - _scale(II[1], 1 - nu), Ba)
-    w22 = _scale(tr - _scale(II[0], 1 - nu), Ba)
-    w12 = _scale(II[2], 2 * (1 - nu) * Ba)
-    grads = []
-    # y = sum_q W_q (X_q - n (n . X_q)) / |m|, the adjoint of n through m
-    acc = Xab[0] * w11 + Xab[1] * w22 + Xab[2] * w12
-    y = (acc - n * dot(n, acc)) / mn
-    for j in range(9):
-        g = None
-        for q, wq in ((2, w11), (3, w22), (4, w12)):
-            cq = coef[:, q, j:j + 1]
-            if np.any(cq):
-                t = n * _scale(wq, cq)
-                g = t if g is None else g + t
-        cu, cv = coef[:, 0, j:j + 1], coef[:, 1, j:j + 1]
-        if np.any(cu):
-            t = _scale(cross(Xv, y), cu)
-            g = t if g is None else g + t
-        if np.any(cv):
-            t = _scale(cross(y, Xu), cv)
-            g = t if g is None else g + t
-        grads.append(g)
-    return II, grads
-
-
-def _scale(a, c):
-    return a.scale(c) if isinstance(a, _Dual) else a * c
-
-
-def _np_dot(a, b):
-    return np.sum(a * b, axis=-1, keepdims=True)
-
-
 def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.ndarray, B: float,
                  nu: float, order: int = 2):
     """Plate bending energy per stencil and its derivatives.
@@ -148,20 +96,7 @@ def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.nd
     grad : (k, 27) float ndarray, N, or None
     hess : (k, 27, 27) float ndarray, N/mm, or None
     """
-    X = [x[nodes[:, j]] for j in range(9)]
-    if order < 2:
-        II, grads = _gradient(X, coef, area, B, nu, _np_dot, np.cross, np.sqrt)
-        a, b, c = (q[:, 0] for q in II)
-        e = 0.5 * B * area * ((a + b) ** 2 - 2 * (1 - nu) * (a * b - c**2))
-        if order == 0:
-            return e, None, None
-        return e, np.concatenate(grads, axis=1), None
-    k = len(nodes)
-    eye = np.eye(27)
-    Xd = [_Dual(X[j], np.broadcast_to(eye[:, 3 * j:3 * j + 3], (k, 27, 3)).copy()) for j in range(9)]
-    II, grads = _gradient(Xd, coef, area, B, nu, _dot, _cross, _sqrt)
-    a, b, c = (q.v[:, 0] for q in II)
-    e = 0.5 * B * area * ((a + b) ** 2 - 2 * (1 - nu) * (a * b - c**2))
-    grad = np.concatenate([g.v for g in grads], axis=1)
-    hess = np.concatenate([g.d for g in grads], axis=2)
-    return e, grad, 0.5 * (hess + hess.transpose(0, 2, 1))
+    e, g, H = plate_kernel(np.ascontiguousarray(x, float), np.ascontiguousarray(nodes, np.int64),
+                           np.ascontiguousarray(coef, float), np.ascontiguousarray(area, float),
+                           float(B), float(nu), int(order))
+    return e, (g if order >= 1 else None), (H if order >= 2 else None)

@@ -21,7 +21,7 @@ from accordion.pattern import Pattern
 from .assembly import Model, build_model, evaluate
 from .boundary import rigid_constraints
 from .mesh import Mesh, accordion_mesh
-from .newton import NewtonResult, newton, superlu_solve
+from .newton import LDLSolver, NewtonResult, newton
 from .protocol import folding_stages, substages
 
 __all__ = ["SimResult", "simulate", "make_model", "GTOL_REL"]
@@ -147,12 +147,13 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     escapes = 0
     prev = (0.0, 0.0)
     res: NewtonResult | None = None
+    solver = LDLSolver()  # one symbolic factorisation for the whole folding
     for stage in folding_stages(n_steps):
         todo = [stage]
         depth = 0
         while todo:
             target = todo.pop(0)
-            res = _solve_stage(model, x, target, gtol, max_iter, max_step, deadline)
+            res = _solve_stage(model, x, target, gtol, max_iter, max_step, deadline, solver)
             nit += res.nit
             t_solve += res.t_solve
             t_eval += res.t_eval
@@ -166,7 +167,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             x = res.x.reshape(-1, 3)
             prev = target
             if check_stability and model.n_dofs <= max_dofs_stability:
-                x, r2, esc = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline)
+                x, r2, esc = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline, solver)
                 escapes += esc
                 if r2 is not None:
                     nit += r2.nit
@@ -191,8 +192,9 @@ def _fmt(stage):
     return f"({100 * stage[0]:.0f}%, {100 * stage[1]:.0f}%)"
 
 
-def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline) -> NewtonResult:
+def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline, solve=None) -> NewtonResult:
     sc, st = stage
+    solve = solve or LDLSolver()
 
     def fun(v):
         ev = evaluate(model, v.reshape(-1, 3), sc, st, order=2)
@@ -201,7 +203,7 @@ def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline) -> NewtonR
     def energy(v):
         return evaluate(model, v.reshape(-1, 3), sc, st, order=0).energy
 
-    return newton(fun, energy, np.asarray(x).ravel(), gtol=gtol, max_iter=max_iter, solve=superlu_solve,
+    return newton(fun, energy, np.asarray(x).ravel(), gtol=gtol, max_iter=max_iter, solve=solve,
                   max_step=max_step, deadline=deadline)
 
 
@@ -221,7 +223,7 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0)):
     return float(vals[0]), vecs[:, 0]
 
 
-def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, max_escapes=2):
+def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=None, max_escapes=2):
     escapes = 0
     res = None
     B, hmin = model.B, float(np.min(np.diff(model.mesh.ys)))
@@ -234,7 +236,7 @@ def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, max_esc
         v = v / np.max(np.abs(v)) * 0.1 * hmin
         best = None
         for sgn in (1.0, -1.0):
-            r = _solve_stage(model, x.ravel() + sgn * v, stage, gtol, max_iter, max_step, deadline)
+            r = _solve_stage(model, x.ravel() + sgn * v, stage, gtol, max_iter, max_step, deadline, solver)
             if r.success and (best is None or r.energy < best.energy):
                 best = r
         if best is None:

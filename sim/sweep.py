@@ -232,9 +232,13 @@ def run_sweep(
             for fut in as_completed(futs):
                 take(fut.result())
     elif workers > 1 and len(todo) > 1:
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        with ProcessPoolExecutor(max_workers=workers) as ex:
+        # forkserver, not fork: the simulator's numba kernels run on OpenMP threads, and
+        # GNU OpenMP terminates a child forked from a process that used it
+        ctx = multiprocessing.get_context("forkserver")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_one_thread) as ex:
             futs = [ex.submit(runner, p, timeout) for p in todo]
             for fut in as_completed(futs):
                 take(fut.result())
@@ -242,6 +246,13 @@ def run_sweep(
         for p in todo:
             take(runner(p, timeout))
     return stats
+
+
+def _one_thread():
+    """Worker initialiser: one numba thread per worker process (the workers fill the cores)."""
+    import numba
+
+    numba.set_num_threads(1)
 
 
 def records(con: sqlite3.Connection, status: str | None = "ok") -> list[dict]:
