@@ -1,6 +1,6 @@
 """R under refinement of the elements at the creases, with and without holes at the vertices.
 
-    .venv/bin/python benchmarks/sim_convergence.py [--h-min 0.6 0.3 0.15]
+    .venv/bin/python benchmarks/sim_convergence.py [--h-min 0.6 0.3 0.15 0.1 0.07]
 
 N = 3, l = 12, w = 10 mm, h_max = w/3; writes benchmarks/results/sim_convergence.csv.
 """
@@ -39,7 +39,7 @@ def _model(p: Pattern, h_min: float, h_max: float, holes: bool):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--h-min", type=float, nargs="+", default=[0.6, 0.3, 0.15])
+    ap.add_argument("--h-min", type=float, nargs="+", default=[0.6, 0.3, 0.15, 0.1, 0.07])
     args = ap.parse_args()
     p = Pattern(N=3, l=12.0, w=10.0)
     OUT.mkdir(exist_ok=True)
