@@ -1,0 +1,57 @@
+"""The Newton solver's linear algebra: sim.newton.LDLSolver against dense solves."""
+
+import numpy as np
+import scipy.sparse as sp
+
+from sim.newton import LDLSolver, newton
+
+
+def _spd(n, rng, density=0.05):
+    A = sp.random(n, n, density=density, random_state=rng)
+    return sp.csr_matrix(A @ A.T + sp.identity(n) * 0.1)
+
+
+def test_ldl_matches_a_dense_solve_and_reuses_its_analysis():
+    rng = np.random.default_rng(0)
+    A = _spd(300, rng)
+    b = rng.normal(size=300)
+    solve = LDLSolver()
+    x = solve(A, b)
+    np.testing.assert_allclose(x, np.linalg.solve(A.toarray(), b), rtol=1e-9, atol=1e-12)
+    first = solve._solver
+    # same pattern, new values, now indefinite (LDL^T needs no definiteness)
+    A2 = A.copy()
+    A2.data *= 0.7
+    A2.setdiag(A2.diagonal() - 0.3)
+    assert np.array_equal(A2.indices, A.indices)
+    assert np.linalg.eigvalsh(A2.toarray()).min() < 0
+    x2 = solve(A2, b)
+    assert solve._solver is first  # numeric refactorisation only
+    np.testing.assert_allclose(x2, np.linalg.solve(A2.toarray(), b), rtol=1e-8, atol=1e-10)
+
+
+def test_ldl_falls_back_when_a_pivot_vanishes():
+    # nonsingular but with a zero (stored) first pivot: LDL^T without pivoting cannot
+    # factor it, SuperLU with pivoting can
+    A = sp.csr_matrix((np.array([0.0, 1.0, 1.0, 0.0, 2.0, 2.0, 5.0]),
+                       np.array([0, 1, 0, 1, 2, 1, 2]), np.array([0, 2, 5, 7])), shape=(3, 3))
+    b = np.array([1.0, 2.0, 3.0])
+    assert A.nnz == 7  # the zero diagonal entry is stored
+    x = LDLSolver()(A, b)
+    np.testing.assert_allclose(x, np.linalg.solve(A.toarray(), b), atol=1e-12)
+
+
+def test_newton_with_ldl_minimises_a_quartic_to_the_stated_tolerance():
+    # E = sum (x_i^2 - 1)^2 / 4 + coupling; minimum from a start near x = 1
+    n = 50
+    C = sp.diags([np.full(n - 1, -0.1), np.full(n, 0.2), np.full(n - 1, -0.1)], [-1, 0, 1]).tocsr()
+
+    def fun(x):
+        E = 0.25 * np.sum((x**2 - 1) ** 2) + 0.5 * x @ (C @ x)
+        g = x * (x**2 - 1) + C @ x
+        H = sp.diags(3 * x**2 - 1) + C
+        return E, g, sp.csr_matrix(H)
+
+    res = newton(fun, lambda x: fun(x)[0], np.full(n, 1.3), gtol=1e-10, max_iter=50, solve=LDLSolver())
+    assert res.success and res.residual_norm <= 1e-10
+    assert np.max(np.abs(fun(res.x)[1])) <= 1e-10
