@@ -51,6 +51,8 @@ CANDIDATE_FRACTION = 0.5
 MIN_PEAK_RATIO = 3.0
 #: Largest hole crossed along the trace, in supports.
 MAX_GAP = 3.0
+#: RANSAC scores within this relative difference are ties (broken by the circle's fit, _arc_trace).
+TIE_REL = 1e-9
 #: Smallest bend between the two flanks of a crease cross-section, degrees.
 MIN_FOLD_DEG = 10.0
 #: A flank in a cross-section needs this many points spread over this fraction of the scale
@@ -330,16 +332,24 @@ def _arc_trace(C, W, rho, expected_length, rng, n_trials: int = 600):
         starts = np.r_[0, gaps + 1]
         ends = np.r_[gaps, len(s) - 1]
         wts = W[inl][order]
+        dev = np.hypot(rad - r, h)[inl][order]
         for a0, a1 in zip(starts, ends, strict=True):
             length = s[a1] - s[a0]
             if length > 1.3 * expected_length or length < 2 * rho:
                 continue
             score = float(wts[a0:a1 + 1].sum())
-            if best is None or score > best[0]:
-                best = (score, inl[order[a0:a1 + 1]], s[a0:a1 + 1])
+            if best is not None and score < best[0] * (1.0 - TIE_REL):
+                continue
+            # several triples can give the same inlier run, with scores equal to rounding:
+            # among (near-)ties the circle that fits the run best wins, so that the choice
+            # does not hang on the last bits of the curvature map (measured: a 4e-14 change
+            # moved one scan's crease from 78.8 to 72.8 mm when the first-found tie won)
+            fit = float(np.sum(wts[a0:a1 + 1] * dev[a0:a1 + 1] ** 2) / score)
+            if best is None or score > best[0] * (1.0 + TIE_REL) or fit < best[3]:
+                best = (score, inl[order[a0:a1 + 1]], s[a0:a1 + 1], fit)
     if best is None:
         return None
-    _, idx, s = best
+    _, idx, s, _ = best
     edges = np.arange(s[0], s[-1] + 0.5 * rho, 0.5 * rho)
     pts = []
     for lo, hi in zip(edges[:-1], edges[1:], strict=True):

@@ -61,3 +61,27 @@ def test_polygonal_crease_vertices_and_eq1(seed):
     assert len(err) == A.N and np.median(err) < 1.0 and err.max() < 3.5
     assert abs(m.kappa_discrete / truth.kappa_discrete - 1) < 0.05
     assert cKDTree(A.crease).query(tr.points)[0].max() < 0.3
+
+
+@pytest.mark.parametrize("tie_rel, stable", [(None, True), (0.0, False)])
+def test_arc_trace_does_not_hang_on_rounding_of_the_weights(monkeypatch, tie_rel, stable):
+    """Triples from one arc give the same inlier run, whose score then ties to rounding; a
+    1e-14 change of the weights must not change the trace (ties go to the best-fitting
+    circle).  With the tie band off (the behaviour before 2026-12-12) it does."""
+    import scan.crease as sc
+
+    if tie_rel is not None:
+        monkeypatch.setattr(sc, "TIE_REL", tie_rel)
+    rng = np.random.default_rng(3)
+    R, rho = 80.0, 3.0
+    t = rng.uniform(-0.45, 0.45, 1500)
+    C = np.column_stack([R * np.sin(t), R * (1 - np.cos(t)), np.zeros_like(t)])
+    C += rng.normal(scale=0.25, size=C.shape)
+    W = rng.uniform(0.5, 1.5, len(C))
+    changed = 0
+    for k in range(6):
+        W2 = W * (1.0 + 1e-14 * np.random.default_rng(100 + k).standard_normal(len(W)))
+        a = sc._arc_trace(C, W, rho, 72.0, np.random.default_rng(k))
+        b = sc._arc_trace(C, W2, rho, 72.0, np.random.default_rng(k))
+        changed += a.shape != b.shape or not np.allclose(a, b, atol=1e-9)
+    assert (changed == 0) == stable
