@@ -44,7 +44,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="element size, mm (overrides --resolution)")
     p.add_argument("--model", choices=["auto", "half", "full"], default="auto",
                    help="half model (odd N only, mirror at crease (N+1)/2) or full; auto: half for odd N "
-                   "except on the coarse mesh")
+                   "except on the coarse mesh, checked against the full model after every stage and "
+                   "continued in the full model where the symmetric state is a saddle of the whole sheet; "
+                   "half: the half model without that check")
     p.add_argument("--steps", type=positive_int, default=5,
                    help="folding increments per crease family (5: 20%%)")
     p.add_argument("--max-iter", type=positive_int, default=500, help="Newton iterations per stage (500)")
@@ -81,6 +83,7 @@ def _auto(pattern, args, half):
             break
         h_mm = None if h_rel is None else h_rel * pattern.w
         res = simulate(pattern, resolution or "medium", h_mm=h_mm, half=half, k=args.k_N, n_steps=args.steps,
+                       mirror_check=args.model == "auto",
                        max_iter=args.max_iter, timeout=left, seed=args.seed, holes=args.holes)
         if not res.success:
             if prev is None:
@@ -116,12 +119,14 @@ def _handler(args, out) -> dict:
     if args.h_mm is not None:
         resolution, reason = "h", f"--h-mm {args.h_mm} given"
         res = simulate(pattern, "medium", h_mm=h_mm, half=half, k=args.k_N, n_steps=args.steps,
+                       mirror_check=args.model == "auto",
                        max_iter=args.max_iter, timeout=args.timeout, seed=args.seed, holes=args.holes)
     elif args.resolution != "auto":
         resolution, reason = args.resolution, "requested"
         if args.holes and resolution == "coarse":
             raise InputError("--holes needs a shell mesh: use --resolution medium/fine or --h-mm")
         res = simulate(pattern, resolution, half=half, k=args.k_N, n_steps=args.steps,
+                       mirror_check=args.model == "auto",
                        max_iter=args.max_iter, timeout=args.timeout, seed=args.seed, holes=args.holes)
     else:
         res, resolution, reason, h_mm = _auto(pattern, args, half)
@@ -167,6 +172,7 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
         "resolution_reason": reason,
         "residual_norm_N": float(res.residual_norm),
         "saddle_escapes": int(res.saddle_escapes),
+        "symmetry": res.symmetry,
         "psi_edge_deg": pe["psi_edge_deg"],
         "twist": twist,
         "regime_evidence": regime,

@@ -58,6 +58,12 @@ class SimResult:
         Per stage: s_central, s_transverse, nit, residual, success.
     saddle_escapes : int
     t_solve, t_eval, elapsed : float, s
+    symmetry : dict or None
+        For a half model: its mirror-symmetric states checked in the full model after every
+        stage (:func:`_mirror_check`): ``checked_stages``, ``broken`` and, when the symmetric
+        path was a saddle and was left (then ``model`` and ``mesh`` are the full model's, from
+        that stage on), the stage, the negative pivots and lowest eigenvalue of the full
+        Hessian there and the energies (N mm, whole sheet) of the symmetric and the new state.
     """
 
     pattern: Pattern
@@ -74,6 +80,7 @@ class SimResult:
     t_solve: float = 0.0
     t_eval: float = 0.0
     elapsed: float = 0.0
+    symmetry: dict | None = None
 
     def __bool__(self) -> bool:
         return bool(self.success)
@@ -100,7 +107,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              half: bool | None = None, k: float | None = None, n_steps: int = 5,
              max_iter: int = 500, timeout: float | None = None, imperfection: float = 1e-3,
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
-             model: Model | None = None, holes: bool = False) -> SimResult:
+             model: Model | None = None, holes: bool = False, mirror_check: bool = True) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -127,9 +134,16 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         Look for negative curvature after each stage (up to ``max_dofs_stability`` DOFs).
     holes : bool
         Holes of radius sqrt(2) S0 at the vertices (sim.mesh.accordion_mesh).
+    mirror_check : bool
+        With a half model (and ``check_stability``): after every stage, test the symmetric
+        state for instabilities the mirror condition hides, in the full model, and fold on in
+        the full model if it is a saddle there (:func:`_mirror_check`).  Skipped when
+        ``model`` is given.
     """
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
+    if model is not None:
+        mirror_check = False  # a hand-made model: no full counterpart to build
     model = model or make_model(pattern, resolution, h_mm, half, k, holes)
     mesh = model.mesh
     rng = np.random.default_rng(seed)
@@ -148,6 +162,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     prev = (0.0, 0.0)
     res: NewtonResult | None = None
     solver = LDLSolver()  # one symbolic factorisation for the whole folding
+    full = None  # the full model, built when a half model's state is checked against it
+    symmetry = {"checked_stages": 0, "broken": False} if (mirror_check and model.is_half) else None
     for stage in folding_stages(n_steps):
         todo = [stage]
         depth = 0
@@ -172,6 +188,20 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                 if r2 is not None:
                     nit += r2.nit
                     res = r2
+            if mirror_check and model.is_half and check_stability and 2 * model.n_dofs <= max_dofs_stability:
+                full = full or make_model(pattern, resolution, h_mm, False, k, holes)
+                symmetry["checked_stages"] += 1
+                xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, deadline)
+                if r2 is not None:  # the symmetric path is a saddle: fold on in the full model
+                    symmetry.update(info)
+                    model, mesh, x, res = full, full.mesh, r2.x.reshape(-1, 3), r2
+                    nit += r2.nit
+                    t_solve += r2.t_solve
+                    t_eval += r2.t_eval
+                    escapes += 1
+                    solver = LDLSolver()
+                    h_min = float(np.min(np.diff(mesh.ys)))
+                    max_step = 0.25 * h_min if mesh.cells == "diagonal" else 0.25 * pattern.w
         stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": res.nit,
                            "residual": res.residual_norm, "success": res.success})
         log.info("stage central %3.0f%% transverse %3.0f%%: %s (%d its)", 100 * stage[0], 100 * stage[1],
@@ -185,7 +215,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     energy["total"] = factor * ev.energy
     return SimResult(pattern, mesh, model, np.asarray(x).reshape(-1, 3), bool(res.success), res.message,
                      nit, res.residual_norm, energy, stages_log, escapes, t_solve, t_eval,
-                     time.perf_counter() - t_start)
+                     time.perf_counter() - t_start, symmetry)
 
 
 def _fmt(stage):
@@ -245,3 +275,68 @@ def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=
         res = best
         escapes += 1
     return x, res, escapes
+
+
+def _mirror_image(model: Model, x: np.ndarray, full: Model) -> np.ndarray:
+    """Positions of the full model's nodes for a half model's state completed by its mirror."""
+    from scipy.spatial import cKDTree
+
+    ym = model.mesh.mirror_y
+    Xh, Xf = model.mesh.vertices, full.mesh.vertices
+    upper = Xf[:, 1] > ym + 1e-9
+    q = Xf[:, :2].copy()
+    q[upper, 1] = 2.0 * ym - q[upper, 1]
+    dist, j = cKDTree(Xh[:, :2]).query(q)
+    if np.max(dist) > 1e-6:
+        raise ValueError("the full mesh is not the mirror completion of the half mesh")
+    out = np.asarray(x).reshape(-1, 3)[j].copy()
+    out[upper, 1] = 2.0 * ym - out[upper, 1]
+    return out
+
+
+def _mirror_check(model, x, full, stage, gtol, max_iter, deadline):
+    """Test a half model's symmetric equilibrium for instabilities the mirror hides.
+
+    The half model only admits deformations symmetric about the middle transverse crease, so
+    a state that is stable there can be a saddle of the whole sheet (antisymmetric modes: the
+    paper's "buckle out of symmetry").  The state is completed by its mirror image in the full
+    model, whose Hessian is factored (LDL^T, QDLDL): no negative pivot means no negative
+    eigenvalue (Sylvester's law of inertia) and the state is kept.  Otherwise the lowest
+    eigenvalue is computed (:func:`lowest_mode`); below the saddle threshold the state is
+    pushed along that mode (both signs) and re-solved in the full model at this stage, and the
+    full state is kept when its energy is lower.
+
+    Returns (mirror-completed state, info dict, NewtonResult of the full model or None).
+    """
+    import qdldl
+    import scipy.sparse as sp
+
+    xf = _mirror_image(model, x, full)
+    ev = evaluate(full, xf, stage[0], stage[1], order=2)
+    try:
+        n_neg = int(np.sum(qdldl.Solver(sp.triu(ev.hess, format="csc"), upper=True).factors()[1] < 0))
+    except (RuntimeError, ValueError):
+        n_neg = -1  # not factorable without pivots: decide by the eigenvalue
+    info = {"stage": [float(stage[0]), float(stage[1])], "negative_pivots": n_neg}
+    if n_neg == 0:
+        return xf, info, None
+    lam, v = lowest_mode(full, xf, stage)
+    B, hmin = full.B, float(np.min(np.diff(full.mesh.ys)))
+    threshold = -EIG_REL * B / hmin**2
+    info.update({"lowest_eigenvalue_full_N_per_mm": lam, "threshold_N_per_mm": threshold})
+    if not (lam < threshold) or v is None:
+        return xf, info, None
+    log.info("  stage %s: the symmetric state is a saddle of the whole sheet (lowest eigenvalue %.3g N/mm): "
+             "folding on in the full model", _fmt(stage), lam)
+    max_step = 0.25 * hmin if full.mesh.cells == "diagonal" else 0.25 * (full.mesh.ys[1] - full.mesh.ys[0])
+    v = v / np.max(np.abs(v)) * 0.1 * hmin
+    best = None
+    solver = LDLSolver()
+    for sgn in (1.0, -1.0):
+        r = _solve_stage(full, xf.ravel() + sgn * v, stage, gtol, max_iter, max_step, deadline, solver)
+        if r.success and (best is None or r.energy < best.energy):
+            best = r
+    if best is None or not best.energy < ev.energy:
+        return xf, info, None
+    info.update({"broken": True, "energy_symmetric_Nmm": float(ev.energy), "energy_Nmm": float(best.energy)})
+    return xf, info, best

@@ -29,7 +29,9 @@ def test_fit_reuses_and_extends_the_sweep_records(tmp_path, capsys):
     first = json.loads(capsys.readouterr().out)
     fit = first["psi0_fit"]
     assert fit["records_reused"] == 6
-    assert 1 <= fit["simulations_run"] <= 6  # Brent only (measured 4): the grid came from the records
+    # Brent only (measured 4, 7 since the half model is checked against the full one): the grid
+    # of 6 came from the records
+    assert 1 <= fit["simulations_run"] <= 8
     assert first["psi0_eff_deg"] == pytest.approx(PSI_TRUE, abs=0.5)
     con = open_db(db)
     n_records = len(records(con, None))

@@ -38,3 +38,35 @@ def test_whole_sheet_from_half_model(pair):
     x, X, faces, _ = full_sheet(half)
     assert len(x) == len(full.x)
     assert X[:, 1].max() == pytest.approx((p.N + 1) * p.w)
+
+
+def test_stable_symmetric_state_stays_a_half_model(pair):
+    _, half, _ = pair
+    assert half.model.is_half
+    assert half.symmetry == {"checked_stages": 10, "broken": False}
+
+
+def test_symmetric_saddle_is_left_in_the_full_model():
+    """N=5 l=30 w=14.3 at Psi0 = 140 deg (h = w/1.5): measured 2026-12-12, the half model's
+    symmetric state at 60%/60% has negative pivots (and a negative lowest eigenvalue) in the
+    full model; folding on there ends in a state of lower energy than the strict half model's,
+    and that state is not mirror-symmetric."""
+    from scipy.spatial import cKDTree
+
+    p = Pattern.from_mm_deg(5, 30.0, 14.3, psi0_deg=140.0)
+    auto = simulate(p, h_mm=14.3 / 1.5)
+    strict = simulate(p, h_mm=14.3 / 1.5, mirror_check=False)
+    assert auto.success and strict.success
+    assert strict.model.is_half and strict.symmetry is None
+    assert not auto.model.is_half and auto.symmetry["broken"]
+    assert auto.symmetry["negative_pivots"] > 0
+    assert auto.symmetry["lowest_eigenvalue_full_N_per_mm"] < auto.symmetry["threshold_N_per_mm"] < 0
+    assert auto.energy["total"] < strict.energy["total"]
+    # mirror asymmetry of the kept state: best orthogonal map between nodes and their images
+    X, x = auto.mesh.vertices, auto.x
+    ym = 0.5 * (p.N + 1) * p.w
+    dist, j = cKDTree(X[:, :2]).query(np.column_stack([X[:, 0], 2 * ym - X[:, 1]]))
+    P, Q = x - x.mean(0), x[j] - x[j].mean(0)
+    U, _, Vt = np.linalg.svd(P.T @ Q)
+    rms = np.sqrt(np.mean(np.sum((Q - P @ (U @ Vt)) ** 2, axis=1)))
+    assert np.all(dist < 1e-9) and rms > 0.05  # mm; a symmetric state maps onto itself (~1e-9)
