@@ -34,21 +34,27 @@ GEOMETRIES = [
 RESOLUTIONS = [("coarse", "coarse", None), ("h=w/1.5", None, 1 / 1.5), ("h=w/2.2", None, 1 / 2.2),
                ("medium", "medium", None), ("fine", "fine", None)]
 # the speed targets: N=13 l=60 w=14.3 at coarse (< 1 s) and medium (< 30 s)
-TARGET = (dict(N=13, l=60.0, w=14.3), [("coarse", "coarse", None), ("medium", "medium", None)])
+# medium twice: the default (the half model checked against the full one after every stage)
+# and the strict half model (simulate-accordion --model half)
+TARGET = (dict(N=13, l=60.0, w=14.3), [("coarse", "coarse", None), ("medium", "medium", None),
+                                        ("medium strict-half", "medium", None)])
 
 
 def run_one(geom, label, resolution, h_rel, timeout):
     p = Pattern(**geom)
     h_mm = None if h_rel is None else h_rel * p.w
     t0 = time.perf_counter()
-    res = simulate(p, resolution or "medium", h_mm=h_mm, timeout=timeout)
+    res = simulate(p, resolution or "medium", h_mm=h_mm, timeout=timeout, mirror_check="strict" not in label)
     wall = time.perf_counter() - t0
     R = measure_R(res)[0].R if res.success else math.nan
-    h_eff = {"medium": p.w / 3.0, "fine": p.w / 6.0}.get(label, h_mm if h_mm is not None else max(p.l, p.w))
+    h_eff = {"medium": p.w / 3.0, "fine": p.w / 6.0}.get(resolution or "", h_mm if h_mm is not None
+                                                          else max(p.l, p.w))
     return {"N": p.N, "l_mm": p.l, "w_mm": p.w, "resolution": label, "h_max_mm": h_eff,
             "n_dofs": res.model.n_dofs, "converged": res.success, "R_mm": R, "wall_s": wall,
             "newton_iterations": res.newton_iterations, "solver_s": res.t_solve, "assembly_s": res.t_eval,
-            "solver_share": res.t_solve / wall if wall > 0 else math.nan}
+            "solver_share": res.t_solve / wall if wall > 0 else math.nan,
+            "model": "half" if res.model.is_half else "full",
+            "symmetry_broken_at": (res.symmetry or {}).get("stage")}
 
 
 def main():
