@@ -112,7 +112,9 @@ class LDLSolver:
         self._key = None
         self._upper = None
 
-    def __call__(self, H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
+    def _factor(self, H: sp.spmatrix) -> sp.csr_matrix:
+        """Factor H (numeric refactorisation when its pattern is the last one's); returns H
+        as CSR.  Raises RuntimeError or ValueError when a pivot vanishes."""
         import qdldl
 
         A = H.tocsr() if sp.issparse(H) else sp.csr_matrix(H)
@@ -126,7 +128,7 @@ class LDLSolver:
             mask = A.indices <= rows
             indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[mask], minlength=A.shape[0]))])
             self._upper = (mask, A.indices[mask], indptr)
-            self._solver = None
+            self._solver = self._key = None
         mask, indices, indptr = self._upper
         U = sp.csc_matrix((A.data[mask], indices, indptr), shape=A.shape)
         try:
@@ -135,12 +137,29 @@ class LDLSolver:
             else:
                 self._solver = qdldl.Solver(U, upper=True)
                 self._key = key
+        except (RuntimeError, ValueError):
+            self._solver = self._key = None
+            raise
+        return A
+
+    def __call__(self, H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
+        try:
+            A = self._factor(H)
             x = self._solver.solve(b)
             if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300):
                 return x
         except (RuntimeError, ValueError):
-            self._solver = self._key = None
+            A = sp.csr_matrix(H)
         return superlu_solve(A, b)
+
+    def negative_pivots(self, H: sp.spmatrix) -> int:
+        """Number of negative pivots of H's LDL^T factorisation: its count of negative
+        eigenvalues (Sylvester's law of inertia); -1 when it cannot be factored without pivots."""
+        try:
+            self._factor(H)
+        except (RuntimeError, ValueError):
+            return -1
+        return int(np.sum(self._solver.factors()[1] < 0))
 
 
 def newton(

@@ -151,8 +151,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     free_z = np.setdiff1d(np.arange(mesh.n_vertices) * 3 + 2, model.fixed)
     x.ravel()[free_z] += imperfection * rng.uniform(-1.0, 1.0, len(free_z))
     gtol = GTOL_REL * model.k * max(math.pi - pattern.psi0, 1e-3)
-    h_min = float(np.min(np.diff(mesh.ys)))
-    max_step = 0.25 * h_min if mesh.cells == "diagonal" else 0.25 * pattern.w
+    max_step = _max_step(mesh, pattern.w)
     log.info("simulate: N=%d l=%g w=%g mm, %s model, %d nodes, %d free DOFs", pattern.N, pattern.l,
              pattern.w, "half" if model.is_half else "full", mesh.n_vertices, model.n_dofs)
     stages_log = []
@@ -191,7 +190,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             if mirror_check and model.is_half and check_stability and 2 * model.n_dofs <= max_dofs_stability:
                 full = full or make_model(pattern, resolution, h_mm, False, k, holes)
                 symmetry["checked_stages"] += 1
-                xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, deadline)
+                xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern.w),
+                                             deadline)
                 if r2 is not None:  # the symmetric path is a saddle: fold on in the full model
                     symmetry.update(info)
                     model, mesh, x, res = full, full.mesh, r2.x.reshape(-1, 3), r2
@@ -200,8 +200,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     t_eval += r2.t_eval
                     escapes += 1
                     solver = LDLSolver()
-                    h_min = float(np.min(np.diff(mesh.ys)))
-                    max_step = 0.25 * h_min if mesh.cells == "diagonal" else 0.25 * pattern.w
+                    max_step = _max_step(mesh, pattern.w)
         stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": res.nit,
                            "residual": res.residual_norm, "success": res.success})
         log.info("stage central %3.0f%% transverse %3.0f%%: %s (%d its)", 100 * stage[0], 100 * stage[1],
@@ -216,6 +215,18 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     return SimResult(pattern, mesh, model, np.asarray(x).reshape(-1, 3), bool(res.success), res.message,
                      nit, res.residual_norm, energy, stages_log, escapes, t_solve, t_eval,
                      time.perf_counter() - t_start, symmetry)
+
+
+def _max_step(mesh: Mesh, w: float) -> float:
+    """Largest change of one coordinate per Newton step, mm: a quarter of the smallest
+    element on shell meshes, a quarter of the face width on the coarse mesh."""
+    return 0.25 * float(np.min(np.diff(mesh.ys))) if mesh.cells == "diagonal" else 0.25 * w
+
+
+def _saddle_threshold(model: Model) -> tuple[float, float]:
+    """(eigenvalue below which a state is a saddle, N/mm; smallest element size, mm)."""
+    hmin = float(np.min(np.diff(model.mesh.ys)))
+    return -EIG_REL * model.B / hmin**2, hmin
 
 
 def _fmt(stage):
@@ -256,8 +267,7 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0)):
 def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=None, max_escapes=2):
     escapes = 0
     res = None
-    B, hmin = model.B, float(np.min(np.diff(model.mesh.ys)))
-    threshold = -EIG_REL * B / hmin**2
+    threshold, hmin = _saddle_threshold(model)
     for _ in range(max_escapes):
         lam, v = lowest_mode(model, x, stage)
         if not (lam < threshold) or v is None:
@@ -294,7 +304,7 @@ def _mirror_image(model: Model, x: np.ndarray, full: Model) -> np.ndarray:
     return out
 
 
-def _mirror_check(model, x, full, stage, gtol, max_iter, deadline):
+def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline):
     """Test a half model's symmetric equilibrium for instabilities the mirror hides.
 
     The half model only admits deformations symmetric about the middle transverse crease, so
@@ -308,27 +318,19 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, deadline):
 
     Returns (mirror-completed state, info dict, NewtonResult of the full model or None).
     """
-    import qdldl
-    import scipy.sparse as sp
-
     xf = _mirror_image(model, x, full)
     ev = evaluate(full, xf, stage[0], stage[1], order=2)
-    try:
-        n_neg = int(np.sum(qdldl.Solver(sp.triu(ev.hess, format="csc"), upper=True).factors()[1] < 0))
-    except (RuntimeError, ValueError):
-        n_neg = -1  # not factorable without pivots: decide by the eigenvalue
+    n_neg = LDLSolver().negative_pivots(ev.hess)  # -1: not factorable without pivots, ask the eigenvalue
     info = {"stage": [float(stage[0]), float(stage[1])], "negative_pivots": n_neg}
     if n_neg == 0:
         return xf, info, None
     lam, v = lowest_mode(full, xf, stage)
-    B, hmin = full.B, float(np.min(np.diff(full.mesh.ys)))
-    threshold = -EIG_REL * B / hmin**2
+    threshold, hmin = _saddle_threshold(full)
     info.update({"lowest_eigenvalue_full_N_per_mm": lam, "threshold_N_per_mm": threshold})
     if not (lam < threshold) or v is None:
         return xf, info, None
     log.info("  stage %s: the symmetric state is a saddle of the whole sheet (lowest eigenvalue %.3g N/mm): "
              "folding on in the full model", _fmt(stage), lam)
-    max_step = 0.25 * hmin if full.mesh.cells == "diagonal" else 0.25 * (full.mesh.ys[1] - full.mesh.ys[0])
     v = v / np.max(np.abs(v)) * 0.1 * hmin
     best = None
     solver = LDLSolver()

@@ -55,3 +55,12 @@ def test_newton_with_ldl_minimises_a_quartic_to_the_stated_tolerance():
     res = newton(fun, lambda x: fun(x)[0], np.full(n, 1.3), gtol=1e-10, max_iter=50, solve=LDLSolver())
     assert res.success and res.residual_norm <= 1e-10
     assert np.max(np.abs(fun(res.x)[1])) <= 1e-10
+
+
+def test_negative_pivots_count_the_negative_eigenvalues():
+    rng = np.random.default_rng(1)
+    Q, _ = np.linalg.qr(rng.normal(size=(40, 40)))
+    lam = np.r_[-3.0, -0.5, -1e-3, rng.uniform(0.1, 5.0, 37)]
+    A = sp.csr_matrix(Q @ np.diag(lam) @ Q.T)
+    assert LDLSolver().negative_pivots(A) == 3
+    assert LDLSolver().negative_pivots(sp.csr_matrix(Q @ np.diag(np.abs(lam)) @ Q.T)) == 0
