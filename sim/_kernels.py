@@ -43,6 +43,27 @@ def _cross(a, b, out):
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
+@nb.njit(cache=True, inline="always")
+def _outputs(n, width, order):
+    """Energy (n,), gradient (n, width) and Hessian (n, width, width) arrays; the ones the
+    ``order`` does not ask for have zero rows."""
+    return (np.empty(n), np.empty((n if order >= 1 else 0, width)),
+            np.empty((n if order >= 2 else 0, width, width)))
+
+
+@nb.njit(cache=True, inline="always")
+def _combine(x, nodes, C, out):
+    """out[p, d] = sum_j C[p, j] x[nodes[j], d]: rows of the element's coefficient matrix C
+    applied to its node positions (zero coefficients skipped)."""
+    for p in range(C.shape[0]):
+        for j in range(C.shape[1]):
+            c = C[p, j]
+            if c != 0.0:
+                node = nodes[j]
+                for d in range(3):
+                    out[p, d] += c * x[node, d]
+
+
 @nb.njit(cache=True, parallel=True)
 def plate_kernel(x, nodes, coef, area, B, nu, order):
     """Energy (k,), gradient (k, 27) and Hessian (k, 27, 27) of every stencil.
@@ -51,18 +72,10 @@ def plate_kernel(x, nodes, coef, area, B, nu, order):
     are returned with zero size).
     """
     k = nodes.shape[0]
-    energy = np.empty(k)
-    grad = np.empty((k if order >= 1 else 0, 27))
-    hess = np.empty((k if order >= 2 else 0, 27, 27))
+    energy, grad, hess = _outputs(k, 27, order)
     for s in nb.prange(k):
         z = np.zeros((5, 3))
-        for p in range(5):
-            for j in range(9):
-                c = coef[s, p, j]
-                if c != 0.0:
-                    node = nodes[s, j]
-                    for d in range(3):
-                        z[p, d] += c * x[node, d]
+        _combine(x, nodes[s], coef[s], z)
         xu = z[0]
         xv = z[1]
         m = np.empty(3)
@@ -197,16 +210,11 @@ def membrane_kernel(x, faces, G, area, lam, mu, t, order):
     + lam P_ni P_kj] with P_n = F G_n.
     """
     mtri = faces.shape[0]
-    energy = np.empty(mtri)
-    grad = np.empty((mtri if order >= 1 else 0, 9))
-    hess = np.empty((mtri if order >= 2 else 0, 9, 9))
+    energy, grad, hess = _outputs(mtri, 9, order)
     for e in nb.prange(mtri):
-        F = np.zeros((3, 2))
-        for nn in range(3):
-            v = faces[e, nn]
-            for i in range(3):
-                for a in range(2):
-                    F[i, a] += x[v, i] * G[e, nn, a]
+        Ft = np.zeros((2, 3))  # F^T = G^T x: rows a, columns the coordinates
+        _combine(x, faces[e], G[e].T, Ft)
+        F = Ft.T
         C00 = F[0, 0] * F[0, 0] + F[1, 0] * F[1, 0] + F[2, 0] * F[2, 0]
         C11 = F[0, 1] * F[0, 1] + F[1, 1] * F[1, 1] + F[2, 1] * F[2, 1]
         C01 = F[0, 0] * F[0, 1] + F[1, 0] * F[1, 1] + F[2, 0] * F[2, 1]
@@ -291,9 +299,7 @@ def fold_angle_kernel(x0, x1, x2, x3, sigma, order):
     coordinates (x0, x1, x2, x3), one hinge per iteration.
     """
     h = x0.shape[0]
-    phi = np.empty(h)
-    grad = np.empty((h if order >= 1 else 0, 12))
-    hess = np.empty((h if order >= 2 else 0, 12, 12))
+    phi, grad, hess = _outputs(h, 12, order)
     for s in nb.prange(h):
         rij = np.empty(3)
         rkj = np.empty(3)
