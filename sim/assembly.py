@@ -3,6 +3,7 @@
 E(x) = sum_triangles W_StVK                          (sim.membrane)
      + (1/2) x^T K_b x                               (sim.bending, faces)
      + sum_crease_hinges (K_c/2) (phi - s phi_c)^2, K_c = k |e|   (sim.hinge)
+     [+ sum_crease_edges (EA/2L0)(L - L0(1 + s eps))^2: optional, sim.crease_bars]
 
 * K_b is the quadratic isometric bending model (Bergou et al. 2006) on the vertices inside
   the faces; no calibration constant is needed: a cylinder of curvature c stores
@@ -30,6 +31,7 @@ import scipy.sparse as sp
 
 from ._kernels import scatter_add
 from .bending import bending_matrix
+from .crease_bars import bar_energy
 from .hinge import fold_angle_derivatives, hinge_energy
 from .membrane import membrane_energy, rest_shape
 from .mesh import BENDING, CENTRAL, TRANSVERSE, Mesh
@@ -72,6 +74,11 @@ class Model:
         Kirchhoff plate stencils (sim.plate) of grid ("diagonal") meshes.
     fixed : (f,) int ndarray
         Constrained DOF indices (3 * node + component).
+    bars : (nodes (b, 2), L0 (b,), EA (b,), eps (b,), kind (b,)) or None
+        Axial bars on the crease edges carrying the thermal folding's strain
+        (:mod:`sim.crease_bars`; eps signed, + mountain), None when ``crease_strain`` is 0.
+    crease_strain : float
+        eps_T of a mountain at full fold (0: creases keep their length).
     """
 
     mesh: Mesh
@@ -92,6 +99,8 @@ class Model:
     K_bend_free: sp.csr_matrix
     plate: tuple | None
     _pattern: tuple
+    bars: tuple | None = None
+    crease_strain: float = 0.0
 
     @property
     def n_dofs(self) -> int:
@@ -114,7 +123,7 @@ class Evaluation:
 
 
 def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.pi / 2,
-                S0: float | None = None, k: float | None = None, fixed=()) -> Model:
+                S0: float | None = None, k: float | None = None, fixed=(), crease_strain: float = 0.0) -> Model:
     """Precompute stiffnesses, rest angles and the sparsity pattern of a mesh.
 
     Parameters
@@ -131,10 +140,16 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
         Crease stiffness per unit length, overrides S0.
     fixed : sequence of int
         Constrained DOF indices.
+    crease_strain : float
+        Strain along a mountain crease at full fold (a valley's is opposite), reached in
+        proportion to the folding progress like the rest angle: the mid-surface strain of
+        the paper's thermally folded creases (:func:`sim.crease_bars.thermal_crease_strain`).
+        0 (default): no bars.
     """
     B = E * t**3 / (12.0 * (1.0 - nu**2))
+    S0 = 3.0 * t if S0 is None else S0
     if k is None:
-        k = B / (2.0 * (3.0 * t if S0 is None else S0))
+        k = B / (2.0 * S0)
     X = mesh.vertices
     G, area = rest_shape(X, mesh.faces)
     creases = np.flatnonzero(mesh.hinge_kind != BENDING)
@@ -159,9 +174,23 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     keep = np.ones(Kb.shape[0])
     keep[fixed] = 0.0
     Kb_free = (sp.diags(keep) @ Kb @ sp.diags(keep)).tocsr()
-    pattern = _sparsity(mesh, h, fixed, None if plate is None else plate[0])
+    bars = _crease_bars(mesh, E * t * 2.0 * S0, crease_strain) if crease_strain else None
+    pattern = _sparsity(mesh, h, fixed, None if plate is None else plate[0], None if bars is None else bars[0])
     return Model(mesh, E, nu, t, B, float(k), G, area, creases, K, Kg, phi_c.astype(float),
-                 phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern)
+                 phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern, bars, float(crease_strain))
+
+
+def _crease_bars(mesh: Mesh, EA: float, eps: float):
+    """Bars on every crease edge (hinges and mirror-plane edges, the latter at half EA)."""
+    on = mesh.hinge_kind != BENDING
+    og = mesh.ghost_kind != BENDING
+    nodes = np.concatenate([mesh.hinges[on, :2], mesh.ghosts[og, :2]]).astype(int)
+    X = mesh.vertices
+    L0 = np.linalg.norm(X[nodes[:, 1]] - X[nodes[:, 0]], axis=1)
+    ea = np.concatenate([np.full(on.sum(), EA), np.full(og.sum(), 0.5 * EA)])
+    sign = np.concatenate([mesh.hinge_sign[on], mesh.ghost_sign[og]]).astype(float)
+    kind = np.concatenate([mesh.hinge_kind[on], mesh.ghost_kind[og]])
+    return nodes, L0, ea, eps * sign, kind
 
 
 def _boundary_face_hinges(mesh: Mesh) -> np.ndarray:
@@ -188,11 +217,13 @@ def _local_dofs(nodes: np.ndarray) -> np.ndarray:
     return (3 * nodes[:, :, None] + np.arange(3)).reshape(len(nodes), 3 * nodes.shape[1])
 
 
-def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=None):
+def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=None, bar_nodes=None):
     ndof = 3 * mesh.n_vertices
     blocks = [_local_dofs(mesh.faces), _local_dofs(hinges), _local_dofs(mesh.ghosts)]
     if plate_nodes is not None:
         blocks.append(_local_dofs(plate_nodes))
+    if bar_nodes is not None:
+        blocks.append(_local_dofs(bar_nodes))
     rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in blocks])
     cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in blocks])
     isfixed = np.zeros(ndof, bool)
@@ -270,12 +301,21 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
         pdofs = _local_dofs(model.plate[0])
     else:
         ep, gp, Hp, pdofs = np.zeros(0), np.zeros((0, 27)), np.zeros((0, 27, 27)), np.zeros((0, 27), int)
+    if model.bars is not None:
+        bn, L0, EA, eps, bkind = model.bars
+        rest = L0 * (1.0 + np.where(bkind == CENTRAL, s_central, s_transverse) * eps)
+        eb, gb, Hb = bar_energy(x, bn, L0, EA, rest, order)
+        bdofs = _local_dofs(bn)
+    else:
+        eb, gb, Hb, bdofs = np.zeros(0), np.zeros((0, 6)), np.zeros((0, 6, 6)), np.zeros((0, 6), int)
     by_kind = {
         "membrane": float(em.sum()),
         "bending": float(0.5 * xf @ Kx + eh[kinds == BENDING].sum() + ep.sum()),
         "crease_central": float(eh[kinds == CENTRAL].sum() + eg[mesh.ghost_kind == CENTRAL].sum()),
         "crease_transverse": float(eh[kinds == TRANSVERSE].sum() + eg[mesh.ghost_kind == TRANSVERSE].sum()),
     }
+    if model.bars is not None:
+        by_kind["crease_stretch"] = float(eb.sum())
     total = float(sum(by_kind.values()))
     if order == 0:
         return Evaluation(total, by_kind, None, None)
@@ -283,9 +323,9 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     if len(g):
         gg = gg @ _P_GHOST
     dofs = np.concatenate([_local_dofs(mesh.faces).ravel(), _local_dofs(h).ravel(), _local_dofs(g).ravel(),
-                           pdofs.ravel()])
-    grad = np.bincount(dofs, weights=np.concatenate([gm.ravel(), gh.ravel(), gg.ravel(), gp.ravel()]),
-                       minlength=ndof)
+                           pdofs.ravel(), bdofs.ravel()])
+    grad = np.bincount(dofs, weights=np.concatenate([gm.ravel(), gh.ravel(), gg.ravel(), gp.ravel(),
+                                                     gb.ravel()]), minlength=ndof)
     grad += Kx
     grad[model.fixed] = 0.0
     if order == 1:
@@ -295,7 +335,7 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     target, fixed_pos, cols, indptr, nnz = model._pattern
     data = np.zeros(nnz)
     offset = 0
-    for block in (Hm, Hh, Hg, Hp):
+    for block in (Hm, Hh, Hg, Hp, Hb):
         offset = scatter_add(data, target, np.ascontiguousarray(block, float).reshape(-1), offset)
     if len(model.fixed):
         # unit rows for the fixed DOFs, scaled like the rest of the matrix

@@ -55,7 +55,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--holes", action="store_true",
                    help="holes of radius sqrt(2) S0 at the vertices (as in the paper); refines the mesh "
                    "at the creases to a third of that radius. Without them R depends on that element size.")
+    p.add_argument("--thermal-creases", action="store_true",
+                   help="fold the creases as the paper's FEM does, by heating one side: their mid-surface "
+                   "also stretches along the crease, by (pi - Psi0) t / (2 A S0) with A = 2.8 (+ mountain, "
+                   "- valley; 9.35%% at 90 deg), carried by bars of stiffness E t 2 S0 (sim/crease_bars.py)")
     return p
+
+
+def _simulate_kw(args, pattern, half) -> dict:
+    """Keyword arguments of sim.simulate.simulate shared by every resolution."""
+    from .crease_bars import thermal_crease_strain
+
+    eps = thermal_crease_strain(pattern.psi0, pattern.t, pattern.S0) if args.thermal_creases else 0.0
+    return {"half": half, "k": args.k_N, "n_steps": args.steps, "mirror_check": args.model == "auto",
+            "max_iter": args.max_iter, "seed": args.seed, "holes": args.holes, "crease_strain": eps}
 
 
 # --resolution auto: successive shell meshes (largest element h as a fraction of w, or a
@@ -82,9 +95,7 @@ def _auto(pattern, args, half):
         if left is not None and left <= 0:
             break
         h_mm = None if h_rel is None else h_rel * pattern.w
-        res = simulate(pattern, resolution or "medium", h_mm=h_mm, half=half, k=args.k_N, n_steps=args.steps,
-                       mirror_check=args.model == "auto",
-                       max_iter=args.max_iter, timeout=left, seed=args.seed, holes=args.holes)
+        res = simulate(pattern, resolution or "medium", h_mm=h_mm, timeout=left, **_simulate_kw(args, pattern, half))
         if not res.success:
             if prev is None:
                 return res, label, f"auto: {label} did not converge", h_mm
@@ -118,16 +129,12 @@ def _handler(args, out) -> dict:
     h_mm = args.h_mm
     if args.h_mm is not None:
         resolution, reason = "h", f"--h-mm {args.h_mm} given"
-        res = simulate(pattern, "medium", h_mm=h_mm, half=half, k=args.k_N, n_steps=args.steps,
-                       mirror_check=args.model == "auto",
-                       max_iter=args.max_iter, timeout=args.timeout, seed=args.seed, holes=args.holes)
+        res = simulate(pattern, "medium", h_mm=h_mm, timeout=args.timeout, **_simulate_kw(args, pattern, half))
     elif args.resolution != "auto":
         resolution, reason = args.resolution, "requested"
         if args.holes and resolution == "coarse":
             raise InputError("--holes needs a shell mesh: use --resolution medium/fine or --h-mm")
-        res = simulate(pattern, resolution, half=half, k=args.k_N, n_steps=args.steps,
-                       mirror_check=args.model == "auto",
-                       max_iter=args.max_iter, timeout=args.timeout, seed=args.seed, holes=args.holes)
+        res = simulate(pattern, resolution, timeout=args.timeout, **_simulate_kw(args, pattern, half))
     else:
         res, resolution, reason, h_mm = _auto(pattern, args, half)
     if not res.success:
@@ -153,7 +160,7 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
     pe = psi_edge(res)
     params = p.to_dict()
     params.update({"resolution": resolution, "h_mm": h_mm, "model": "half" if res.model.is_half else "full",
-                   "k_N": res.model.k, "B_Nmm": res.model.B})
+                   "k_N": res.model.k, "B_Nmm": res.model.B, "crease_strain": res.model.crease_strain})
     out = {
         "params": params,
         "R_mm": m.to_dict("mm")["R_mm"],

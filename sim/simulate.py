@@ -87,7 +87,8 @@ class SimResult:
 
 
 def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
-               half: bool | None = None, k: float | None = None, holes: bool = False) -> Model:
+               half: bool | None = None, k: float | None = None, holes: bool = False,
+               crease_strain: float = 0.0) -> Model:
     """Mesh and model of a pattern.
 
     ``half=None``: the half model for odd N on shell meshes, the full model on the coarse
@@ -100,14 +101,15 @@ def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None 
     mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes)
     fixed = rigid_constraints(mesh, pattern.l)
     return build_model(mesh, E=pattern.E, nu=pattern.nu, t=pattern.t, psi0=pattern.psi0, S0=pattern.S0,
-                       k=k, fixed=fixed)
+                       k=k, fixed=fixed, crease_strain=crease_strain)
 
 
 def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None = None,
              half: bool | None = None, k: float | None = None, n_steps: int = 5,
              max_iter: int = 500, timeout: float | None = None, imperfection: float = 1e-3,
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
-             model: Model | None = None, holes: bool = False, mirror_check: bool = True) -> SimResult:
+             model: Model | None = None, holes: bool = False, mirror_check: bool = True,
+             crease_strain: float = 0.0) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -139,12 +141,16 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         state for instabilities the mirror condition hides, in the full model, and fold on in
         the full model if it is a saddle there (:func:`_mirror_check`).  Skipped when
         ``model`` is given.
+    crease_strain : float
+        Strain along a mountain crease at full fold, valleys the opposite (0: none): the
+        mid-surface strain of the paper's thermally folded creases,
+        :func:`sim.crease_bars.thermal_crease_strain` (:mod:`sim.crease_bars`).
     """
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
     if model is not None:
         mirror_check = False  # a hand-made model: no full counterpart to build
-    model = model or make_model(pattern, resolution, h_mm, half, k, holes)
+    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain)
     mesh = model.mesh
     rng = np.random.default_rng(seed)
     x = mesh.vertices.copy()
@@ -188,7 +194,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     nit += r2.nit
                     res = r2
             if mirror_check and model.is_half and check_stability and 2 * model.n_dofs <= max_dofs_stability:
-                full = full or make_model(pattern, resolution, h_mm, False, k, holes)
+                full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain)
                 symmetry["checked_stages"] += 1
                 xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern.w),
                                              deadline)

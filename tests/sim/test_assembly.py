@@ -12,13 +12,15 @@ from sim.mesh import accordion_mesh
 
 @pytest.mark.parametrize("resolution", ["coarse", "medium"])
 @pytest.mark.parametrize("half", [False, True])
-def test_fd_gradient_and_hessian(resolution, half):
+@pytest.mark.parametrize("crease_strain", [0.0, 0.09])  # with the thermal creases' bars (sim.crease_bars)
+def test_fd_gradient_and_hessian(resolution, half, crease_strain):
     p = Pattern(N=3, l=8.0, w=5.0)
     mesh = accordion_mesh(p, resolution, half=half)
-    model = build_model(mesh, E=p.E, nu=p.nu, t=p.t, fixed=[0, 1, 2])
+    model = build_model(mesh, E=p.E, nu=p.nu, t=p.t, fixed=[0, 1, 2], crease_strain=crease_strain)
     rng = np.random.default_rng(3)
     x = mesh.vertices + rng.normal(scale=0.2, size=mesh.vertices.shape)
     ev = evaluate(model, x, 0.6, 0.3)
+    assert (ev.by_kind.get("crease_stretch", 0.0) > 0) == (crease_strain > 0)
     v = rng.normal(size=x.shape)
     v.ravel()[model.fixed] = 0
     eps = 1e-6

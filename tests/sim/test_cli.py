@@ -101,3 +101,19 @@ def test_timeout_exits_3_within_bound(capsys):
     assert main(argv) == 3
     assert time.perf_counter() - t0 < 10
     assert "timeout" in capsys.readouterr().err
+
+
+def test_thermal_creases_flag(capsys):
+    """--thermal-creases: the paper's crease strain is recorded and stored as its own energy;
+    without it the creases keep their length (crease_strain 0, no such energy)."""
+    code = main(SMALL + ["--json", "--quiet", "--thermal-creases"])
+    d = json.loads(capsys.readouterr().out)
+    assert code == 0 and d["converged"] is True
+    assert d["params"]["crease_strain"] == pytest.approx(0.0935, abs=1e-4)
+    assert d["energy"]["crease_stretch"] > 0
+    assert d["energy"]["total"] == pytest.approx(sum(v for k, v in d["energy"].items() if k != "total"))
+
+
+def test_default_creases_keep_their_length(run_out):
+    _, d, _ = run_out
+    assert d["params"]["crease_strain"] == 0.0 and "crease_stretch" not in d["energy"]
