@@ -50,6 +50,9 @@ IDEAL = [
     {"R": 45.0, "spacing": 0.5, "flank_deg": 40.0},
     {"noise": 0.05, "N": 13, "w": 8.0, "l": 25.0, "R": 80.0},
     {"noise": 0.1},
+    # long faces (l = 7 w): transverse folds sharper than the central crease
+    {"N": 5, "w": 10.0, "l": 70.0, "spacing": 0.6},
+    {"N": 9, "w": 14.3, "l": 100.0, "spacing": 0.6},
 ]
 
 

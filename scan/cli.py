@@ -58,6 +58,8 @@ MAX_TURN_DEG = 60.0
 #: ends could move R by more than this (estimated with this safety factor).
 MAX_COVERAGE_BIAS = 0.015
 COVERAGE_SAFETY = 1.5
+#: The central crease shows a transverse fold at this fraction of its N junctions at least.
+MIN_JUNCTION_FRACTION = 0.5
 
 
 def _check_arc(d: dict, crease, w_mm) -> None:
@@ -133,7 +135,7 @@ def _check_coverage(crease, L, R, towards, corr):
 def _check_junctions(ev, N):
     """Refuse a crease along which fewer than half the junctions show a transverse fold:
     it is not the central crease (exit 3)."""
-    if ev["n_junction_folds"] < 0.5 * N:
+    if ev["n_junction_folds"] < MIN_JUNCTION_FRACTION * N:
         raise AnalysisError(
             f"only {ev['n_junction_folds']} of the N = {N} junctions along the crease found show a "
             "transverse crease's fold: the ridge followed is probably not the central crease"
@@ -235,10 +237,18 @@ def _handler(args, out) -> dict:
         from accordion.polyline import even_sampling
 
         from .crease import extract_crease
+        from .regime import measure_regime
 
         L = (args.N + 1) * args.w_mm if args.N is not None and args.w_mm is not None else None
+        evidence = {}
+
+        def is_central(ct):
+            # the central crease crosses the N transverse creases: its junctions show their folds
+            evidence[id(ct.points)] = ev = measure_regime(scan.vertices, ct.points, args.N, args.w_mm)
+            return ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N
+
         crease = extract_crease(scan.vertices, curv.mean, curv.normal, curv.support, trusted=trusted,
-                                expected_length=L)
+                                expected_length=L, validate=is_central if L is not None else None)
         if not crease:
             raise AnalysisError(f"no trustworthy central crease: {crease.message}; "
                                 "use --curvature-only for surfaces that are not accordions")
@@ -269,9 +279,7 @@ def _handler(args, out) -> dict:
         if math.isfinite(m.R) and m.fit.arc_angle_deg < 1.0:
             warnings.append("nearly straight: quote curvature_per_mm and its interval, not R")
         if args.N is not None and args.w_mm is not None:
-            from .regime import measure_regime
-
-            ev = measure_regime(scan.vertices, crease.points, args.N, args.w_mm)
+            ev = evidence.get(id(crease.points)) or measure_regime(scan.vertices, crease.points, args.N, args.w_mm)
             _check_junctions(ev, args.N)
             result["regime"] = ev["regime"]
             result["regime_evidence"] = ev

@@ -85,3 +85,44 @@ def test_arc_trace_does_not_hang_on_rounding_of_the_weights(monkeypatch, tie_rel
         b = sc._arc_trace(C, W2, rho, 72.0, np.random.default_rng(k))
         changed += a.shape != b.shape or not np.allclose(a, b, atol=1e-9)
     assert (changed == 0) == stable
+
+
+def test_short_crease_is_accepted_when_the_pattern_says_so():
+    """(N+1) w = 60 mm is 9 supports at filter scale 10 and 0.6 mm spacing: without the
+    pattern a ridge that short is refused (it need not run the sheet's length); with it the
+    whole crease is measured (measured on seeds 1, 2: R within 0.5%, points within 0.26 mm)."""
+    A = accordion_scan(N=5, w=10.0, l=20.0, spacing=0.6, rng=np.random.default_rng(1))
+    tr = _extract(A.vertices, A.faces, expected_length=(A.N + 1) * A.w)
+    assert tr, tr.message
+    m = measure_crease(tr.points, N=A.N, w=A.w, towards=-tr.up)
+    assert abs(m.R / A.R - 1) < 0.02
+    assert cKDTree(A.crease).query(tr.points)[0].max() < 0.3
+    tr = _extract(A.vertices, A.faces)
+    assert not tr and "only" in tr.message
+
+
+@pytest.mark.parametrize("fractions, found", [(None, True), ((0.5,), False)])
+def test_long_faces_central_crease_below_the_transverse_folds(monkeypatch, tmp_path, capsys, fractions, found):
+    """l = 7 w: the transverse folds are sharper than the central crease (|H| 99.5th percentile
+    0.39 against 0.165 /mm on it), which then has no ridge candidates at half the peak; with
+    the pattern known, lower candidate thresholds are tried until a crease crosses the
+    junctions (scan.cli's validate).  Before (fractions = (0.5,)) the scan was refused."""
+    import json
+
+    import trimesh
+
+    import scan.crease as sc
+    from scan.cli import main
+
+    if fractions is not None:
+        monkeypatch.setattr(sc, "CANDIDATE_FRACTIONS", fractions)
+    A = accordion_scan(N=5, w=10.0, l=70.0, spacing=0.6, rng=np.random.default_rng(1))
+    path = tmp_path / "long.ply"
+    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
+    code = main([str(path), "--N", "5", "--w-mm", "10", "--l-mm", "70", "--json", "--quiet"])
+    out = capsys.readouterr().out
+    assert (code == 0) == found
+    if found:
+        d = json.loads(out)
+        assert abs(d["R_mm"] / A.R - 1) < 0.02
+        assert d["regime_evidence"]["n_junction_folds"] >= 0.5 * A.N

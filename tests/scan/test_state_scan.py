@@ -127,7 +127,7 @@ def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_pa
 
 @pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states a few crease points next to "
                    "the junctions still stray beyond 0.3 mm (benchmarks/results/scan_crease.md: within 0.3 mm on "
-                   "5/8 scans of this state, worst 0.44 mm; 1/7 of the N=7 w=10 state, worst 0.53 mm)")
+                   "6/9 scans of this state, worst 0.44 mm; 1/8 of the N=7 w=10 state, worst 0.60 mm)")
 def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path, capsys):
     from scipy.spatial import cKDTree
 
