@@ -134,35 +134,58 @@ def twist_profile(result) -> dict:
     profiles they come from: ``r_left_mm``, ``r_right_mm`` (the mesh columns' distances to
     the central crease) with ``phi_left_rad``, ``phi_right_rad`` (rotation of the across-face
     direction, :func:`accordion.regime.rotation_profile`); None values when the face has
-    fewer than two cells across.
+    fewer than two cells across.  The face is the one between creases m - 1 and m,
+    m = (N+1)//2; on a full model the mirror face (between N+1-m and N+2-m, its image under
+    the pattern's mirror symmetry) is measured too, as ``r_left_mirror_mm``,
+    ``phi_left_mirror_rad``, ... (None on a half model, where it is the same face): a state
+    that breaks the symmetry is reached as either of two mirror images, and the regime
+    (:func:`sim.regime.classify_regime`) pools both faces so that it does not depend on
+    which (the scan measures both too, ``scan.regime``).
     """
+    mesh, p = result.mesh, result.pattern
+    m = (p.N + 1) // 2
+    out = {"s_mm": None}
+    out.update(_face_twist(result, m - 1, m, ""))
+    mirror = (p.N + 1 - m, p.N + 2 - m)
+    if mesh.mirror_y is None and mirror != (m - 1, m):
+        out.update(_face_twist(result, *mirror, "_mirror"))
+    else:
+        out.update({f"{q}_{side}_mirror{u}": None for q, u in (("eta", ""), ("r", "_mm"), ("phi", "_rad"))
+                    for side in ("left", "right")})
+    out["s_mm"] = out.pop("_s_mm")
+    out.pop("_s_mm_mirror", None)
+    return out
+
+
+def _face_twist(result, crease_lo: int, crease_hi: int, suffix: str) -> dict:
+    """Twist profiles of the face between transverse creases crease_lo and crease_hi
+    (indices of y = i w), both sides of the central crease; keys end with ``suffix``."""
     from accordion.regime import rotation_profile
 
     mesh, x, p = result.mesh, result.x, result.pattern
-    m = (p.N + 1) // 2
-    j_hi = int(np.argmin(np.abs(mesh.ys - m * p.w)))
-    j_lo = int(np.argmin(np.abs(mesh.ys - (m - 1) * p.w)))
-    out = {"s_mm": None, "eta_left": None, "eta_right": None, "r_left_mm": None, "r_right_mm": None,
-           "phi_left_rad": None, "phi_right_rad": None}
+    j_hi = int(np.argmin(np.abs(mesh.ys - crease_hi * p.w)))
+    j_lo = int(np.argmin(np.abs(mesh.ys - crease_lo * p.w)))
+    out = {f"_s_mm{suffix}": None}
+    for side in ("left", "right"):
+        out.update({f"eta_{side}{suffix}": None, f"r_{side}{suffix}_mm": None, f"phi_{side}{suffix}_rad": None})
     i0 = int(np.argmin(np.abs(mesh.xs)))
     used = mesh.in_faces
     k0 = 0
     while i0 + k0 + 1 < len(mesh.xs) and not (used[mesh.corner(i0 + k0, j_hi)]
                                               and used[mesh.corner(i0 + k0, j_lo)]):
         k0 += 1  # start outside the holes at the vertices
-    for key, cols in (("eta_right", range(i0 + k0, len(mesh.xs))), ("eta_left", range(i0 - k0, -1, -1))):
+    for side, cols in (("right", range(i0 + k0, len(mesh.xs))), ("left", range(i0 - k0, -1, -1))):
         cols = list(cols)
         if len(cols) < 2:
             continue
         d = np.array([x[mesh.corner(i, j_hi)] - x[mesh.corner(i, j_lo)] for i in cols])
         phi = rotation_profile(d)
         s = np.abs(mesh.xs[cols])
-        out[key] = (p.w * np.diff(phi) / np.diff(s)).tolist()
-        side = key.split("_")[1]
-        out[f"phi_{side}_rad"] = phi.tolist()
-        out[f"r_{side}_mm"] = s.tolist()
-        if key == "eta_right":
-            out["s_mm"] = (0.5 * (s[1:] + s[:-1])).tolist()
+        out[f"eta_{side}{suffix}"] = (p.w * np.diff(phi) / np.diff(s)).tolist()
+        out[f"phi_{side}{suffix}_rad"] = phi.tolist()
+        out[f"r_{side}{suffix}_mm"] = s.tolist()
+        if side == "right":
+            out[f"_s_mm{suffix}"] = (0.5 * (s[1:] + s[:-1])).tolist()
     return out
 
 

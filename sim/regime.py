@@ -52,7 +52,10 @@ def classify_regime(x: np.ndarray, X: np.ndarray, pattern, twist: dict, decidabl
         tips = _tips(x, X, pattern, side)
         dev.append(edge_out_of_plane(tips[1], tips[0], L))
     asym = abs(dev[0] - dev[1]) / max(max(dev), 1e-300)
-    profiles = [(twist[f"r_{k}_mm"], twist[f"phi_{k}_rad"]) for k in ("left", "right")
+    # both sides of the central crease, on the face next to the middle crease and (full
+    # model) its mirror image: a state that breaks the mirror symmetry is reached as either
+    # image, and the pooled contrast does not depend on which
+    profiles = [(twist[f"r_{k}_mm"], twist[f"phi_{k}_rad"]) for k in ("left", "right", "left_mirror", "right_mirror")
                 if twist.get(f"phi_{k}_rad")]
     contrast = twist_contrast(profiles, pattern.w)
     if not decidable:

@@ -258,16 +258,22 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0)):
     """Lowest eigenvalue (N/mm) and mode of the Hessian on the free DOFs.
 
     Shift-invert Lanczos about a small negative shift; returns (nan, None) if ARPACK fails.
+    The start vector is seeded and the mode's sign fixed (its largest component positive):
+    ARPACK's own random start made the saddle escape, and so the state reached, differ
+    between runs (measured 2026-12-12: N=7 l=15 w=10 at h = w/1.5 ended as one or the other
+    of two mirror-image states in three fresh processes).
     """
     import scipy.sparse.linalg as spla
 
     H = evaluate(model, x, stage[0], stage[1], order=2).hess
     scale = float(np.mean(np.abs(H.diagonal())))
+    v0 = np.random.default_rng(0).uniform(-1.0, 1.0, H.shape[0])
     try:
-        vals, vecs = spla.eigsh(H, k=1, sigma=-1e-8 * scale, which="LM", tol=1e-6, maxiter=2000)
+        vals, vecs = spla.eigsh(H, k=1, sigma=-1e-8 * scale, which="LM", tol=1e-6, maxiter=2000, v0=v0)
     except (spla.ArpackNoConvergence, RuntimeError, ValueError):
         return math.nan, None
-    return float(vals[0]), vecs[:, 0]
+    v = vecs[:, 0]
+    return float(vals[0]), v if v[np.argmax(np.abs(v))] > 0 else -v
 
 
 def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=None, max_escapes=2):

@@ -118,8 +118,15 @@ def test_saddle_is_detected_and_left():
     model = model_of(mesh, fixed)
     eps = 3 * math.pi**2 * B / (E * T * L**2)
     x = mesh.vertices * [1 - eps, 1 + NU * eps, 1]  # flat, symmetric: an equilibrium
-    lam, _ = lowest_mode(model, x, (0.0, 0.0))
+    lam, v = lowest_mode(model, x, (0.0, 0.0))
     assert lam < 0
+    # the same mode, sign included, whatever ARPACK ran before (its own random start made
+    # the escape, and so the state reached, differ between runs until 2026-12-12)
+    import scipy.sparse.linalg as spla
+
+    spla.eigsh(evaluate(model, x, 0, 0).hess, k=2, sigma=0.0)
+    assert np.array_equal(lowest_mode(model, x, (0.0, 0.0))[1], v)
+    assert v[np.argmax(np.abs(v))] > 0
     e_flat = evaluate(model, x, 0, 0, 0).energy
     x2, res, n = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0, deadline=None)
     assert n >= 1 and res.success

@@ -29,3 +29,43 @@ def test_flat_sheet_has_zero_mean_curvature():
     mesh = build_mesh(np.linspace(0, 5, 6), np.linspace(0, 4, 5), cells="diagonal")
     H = mean_curvature(mesh.vertices, mesh.vertices, mesh.faces, mesh.inside)
     assert np.abs(H).max() < 1e-12
+
+
+def test_twist_and_regime_do_not_depend_on_which_mirror_image_is_reached():
+    """A state that breaks the pattern's mirror symmetry (about the middle crease) can be
+    reached as either of two mirror images (measured: N=7 l=15 w=10 ended as one or the
+    other in fresh processes, twist contrast 1.40 or 2.21 on the one face measured then).
+    The mirror face is measured too and the regime pools both: the image of a state gives
+    the profiles swapped and the same contrast."""
+    from accordion.pattern import Pattern
+    from sim.observables import twist_profile
+    from sim.regime import classify_regime
+    from sim.simulate import make_model
+
+    p = Pattern(N=3, l=20.0, w=10.0)
+    model = make_model(p, "medium", h_mm=p.w / 1.5, half=False)
+    X = model.mesh.vertices
+    L = (p.N + 1) * p.w
+    # an asymmetric (made-up, smooth) deformed state: twist growing along y
+    rng = np.random.default_rng(0)
+    a = 0.02 * (1 + X[:, 1] / L)
+    z = a * X[:, 0] * X[:, 1] + 0.01 * rng.normal(size=len(X))
+    x = np.column_stack([X[:, 0], X[:, 1] + 0.1 * np.sin(X[:, 0]), z])
+    # the image: node at (X, L - Y) takes the reflection y -> L - y of the node at (X, Y)
+    key = {(round(u, 9), round(v, 9)): i for i, (u, v) in enumerate(X[:, :2])}
+    perm = np.array([key[(round(u, 9), round(L - v, 9))] for u, v in X[:, :2]])
+    xm = x[perm] * [1.0, -1.0, 1.0] + [0.0, L, 0.0]
+
+    class R:  # the attributes twist_profile reads
+        mesh, pattern = model.mesh, p
+
+    r1, r2 = R(), R()
+    r1.x, r2.x = x, xm
+    t1, t2 = twist_profile(r1), twist_profile(r2)
+    for side in ("left", "right"):
+        np.testing.assert_allclose(t1[f"phi_{side}_rad"], t2[f"phi_{side}_mirror_rad"], atol=1e-12)
+        np.testing.assert_allclose(t1[f"phi_{side}_mirror_rad"], t2[f"phi_{side}_rad"], atol=1e-12)
+    assert not np.allclose(t1["phi_left_rad"], t1["phi_left_mirror_rad"])  # the state is asymmetric
+    c1 = classify_regime(x, X, p, t1)["twist_contrast"]
+    c2 = classify_regime(xm, X, p, t2)["twist_contrast"]
+    assert c1 == pytest.approx(c2, rel=1e-12)
