@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -749,170 +750,209 @@ def extract_crease(
     med_abs = float(np.median(np.abs(H[valid])))
     max_steps = int(4 * (np.ptp(P, axis=0).max() / (0.5 * rho))) + 10
     step_dense = max(DENSE_STEP_SPACINGS * spacing, 0.1 * rho)
-
-    def attempt(fraction):
-        """(CreaseTrace, validated) with the ridge candidates above ``fraction`` of the peak."""
-        cands, pending = [], []
-        failures = []
-        for sign in (1, -1):
-            sH = sign * H
-            peak = float(np.percentile(sH[valid], 99.5))
-            if not peak > MIN_PEAK_RATIO * med_abs:
-                continue
-            cand = valid & (sH > fraction * peak)
-            if cand.sum() < 20:
-                continue
-            ci = np.flatnonzero(cand)
-            C, W = P[ci], sH[ci] - fraction * peak
-            tree = cKDTree(C)
-
-            def up_of(p, sign=sign):
-                # the bisector of the fold: mean normal of the surface within half a support
-                # (both flanks); from all vertices, so that it holds near the sheet's ends too,
-                # where no trusted ridge candidates are left
-                j = tree_all.query_ball_point(p, 0.5 * rho)
-                if len(j) < 3:
-                    _, j = tree_all.query(p, k=8)
-                v = sign * Nrm[np.atleast_1d(j)]
-                v = v[np.all(np.isfinite(v), axis=1)]
-                return _unit(v.sum(0)) if len(v) else np.full(3, np.nan)
-
-            # seeds spread over the candidates (farthest-point sampling from the strongest);
-            # cheap raw traces from all of them, refinement only for the most promising
-            seeds = [int(np.argmax(W))]
-            dmin = np.linalg.norm(C - C[seeds[0]], axis=1)
-            while len(seeds) < N_SEEDS and dmin.max() > 2 * rho:
-                seeds.append(int(np.argmax(dmin)))
-                dmin = np.minimum(dmin, np.linalg.norm(C - C[seeds[-1]], axis=1))
-            raw = []
-            for j in seeds:
-                tr = _trace_from(C[j], C, W, tree, rho, max_steps)
-                if tr is None or len(tr) < 3:
-                    continue
-                length = float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())
-                raw.append((-abs(length - expected_length) if expected_length else length, tr))
-            arc = _arc_trace(C, W, rho, expected_length, np.random.default_rng(0))
-            if arc is not None:
-                length = float(np.linalg.norm(np.diff(arc, axis=0), axis=1).sum())
-                raw.append((-abs(length - expected_length), arc))
-            for tr in _stitch([t for _, t in raw], rho):
-                length = float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())
-                raw.append((-abs(length - expected_length) if expected_length else length, tr))
-            raw.sort(key=lambda x: -x[0])
-            def sections(tr, up_of=up_of):
-                # cross-sections on a dense resampling of a trace: vertices need several per face
-                n_dense = max(len(tr), int(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum() / step_dense) + 1)
-                tr = resample(tr, n_dense)
-                pts, bends, rms, _ = _refine(P, tree_all, tr, up_of, rho, spacing)
-                ok = np.all(np.isfinite(pts), axis=1) & (bends >= MIN_FOLD_DEG)
-                if ok.sum() >= 10:
-                    # a cross-section through a junction fits a second fold with a line: its
-                    # flanks fit badly and its apex is pulled off the crease
-                    ok &= rms <= MAX_SECTION_RMS * float(np.nanmedian(rms[ok]))
-                return tr, pts, bends, rms, ok
-
-            def refine(tr, sign=sign, up_of=up_of, sections=sections):
-                """A raw trace -> (score, sign, trace, points, length, bends, rms, ok, up_of) or None."""
-                tr, pts, bends, rms, ok = sections(tr)
-                if ok.sum() < 3:
-                    fold = float(np.nanmedian(bends)) if np.any(np.isfinite(bends)) else math.nan
-                    failures.append(fold)
-                    return None
-                kept = pts[ok]
-                before, after = _extend(P, tree_all, kept, up_of, rho, spacing, max_steps, 0.5 * rho)
-                full = _despike(np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))]),
-                                spacing)
-                if (len(before) or len(after)) and len(full) >= 3:
-                    # the extension steps half a support at a time: section the whole crease
-                    # again as densely as the trace, now that it reaches the ends
-                    tr2, pts2, bends2, rms2, ok2 = sections(full)
-                    if ok2.sum() >= ok.sum():
-                        tr, bends, rms, ok = tr2, bends2, rms2, ok2
-                        full = _despike(pts2[ok2], spacing)
-                length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())
-                if _max_turn_deg(full, rho) > MAX_TRACE_TURN_DEG:
-                    return None  # turned onto a transverse crease: not the central one
-                score = -abs(length - expected_length) if expected_length else length
-                return (score, sign, tr, full, length, bends, rms, ok, up_of)
-
-            for _, tr in raw[:N_REFINED]:
-                c = refine(tr)
-                if c is not None:
-                    cands.append(c)
-            pending.extend((score, tr, refine) for score, tr in raw[N_REFINED:])
-        cands.sort(key=lambda c: -c[0])
-        if not cands:
-            if failures:
-                f = float(np.nanmax(failures)) if np.any(np.isfinite(failures)) else math.nan
-                return CreaseTrace(False, f"the ridges found are not folds (largest median bend {f:.3g} deg, "
-                                          f"need {MIN_FOLD_DEG} deg)"), False
-            return CreaseTrace(False, "no sharp ridge in the curvature map (is this an accordion?)"), False
-
-        def finish(best):
-            _, sign, tr, pts, length, bends, rms, ok, up_of = best
-            fold = float(np.nanmedian(bends[ok]))
-            # a ridge shorter than MIN_LENGTH_SUPPORTS supports is not taken for a crease running the
-            # sheet's length - unless the pattern is known and the ridge is as long as its central
-            # crease: short accordions ((N+1) w = 60 mm against a 6.5 mm support at filter scale 10)
-            min_length = MIN_LENGTH_SUPPORTS * rho
-            if expected_length:
-                min_length = max(min(min_length, (1.0 - SHORT_CREASE_MISMATCH) * expected_length),
-                                 MIN_SHORT_SUPPORTS * rho)
-            if length < min_length:
-                return CreaseTrace(False, f"the longest crease found is only {length:.3g} mm long "
-                                          f"({length / rho:.2g} supports)", trace=tr, fold_deg=fold, sign=sign)
-            if len(pts) < 10:
-                return CreaseTrace(False, f"only {len(pts)} crease cross-sections could be fitted", trace=tr,
-                                   fold_deg=fold, sign=sign)
-            if expected_length and abs(length - expected_length) > MAX_LENGTH_MISMATCH * expected_length:
-                return CreaseTrace(False, f"the best crease found is {length:.1f} mm long, but (N+1) w = "
-                                          f"{expected_length:.1f} mm", trace=tr, fold_deg=fold, sign=sign)
-            rough = float(np.median(_local_residuals(pts)))
-            if rough > MAX_ROUGHNESS * rho:
-                return CreaseTrace(False, f"the crease found is not a smooth curve (points {rough:.2g} mm off "
-                                          f"their local fit, > {MAX_ROUGHNESS:g} x the {rho:.2g} mm scale)",
-                                   trace=tr, fold_deg=fold, sign=sign)
-            pts = _smooth_along(pts, SMOOTH_SUPPORTS * rho)
-            # before the continuation to the ends, which then follows the corrected tangents
-            # (measured: after it, 4/8 instead of 5/8 N=5 state scans within 0.3 mm, worst N=7 0.72 mm)
-            pts = _robust_lateral(pts, LATERAL_SUPPORTS * rho)
-            head, tail, ends_mm = _to_ends(P, tree_all, pts, rho, spacing, step_dense)
-            pts = np.vstack([head, pts, tail])
-            warnings = []
-            if max(ends_mm) > rho:
-                warnings.append(f"the crease was continued straight to the surface's ends by {ends_mm[0]:.1f} and "
-                                f"{ends_mm[1]:.1f} mm (no cross-section fitted there)")
-            if ok.mean() < 0.8:
-                warnings.append(f"{(~ok).sum()} of {len(ok)} crease cross-sections were dropped (holes, junctions)")
-            if expected_length and abs(length - expected_length) > 0.25 * expected_length:
-                warnings.append(f"crease length {length:.1f} mm differs from (N+1) w = {expected_length:.1f} mm")
-            up = _unit(np.mean([up_of(p) for p in pts], axis=0))
-            return CreaseTrace(True, "ok", pts, tr, up, fold, float(np.nanmedian(rms[ok])), sign, tuple(warnings),
-                               tuple(ends_mm), rho)
-
-        first = finish(cands[0])
-        if validate is None or (first and validate(first)):
-            return first, bool(first)
-        for c in cands[1:]:
-            ct = finish(c)
-            if ct and validate(ct):
-                return ct, True
-        # none of the first candidates is the central crease: refine the other raw traces
-        pending.sort(key=lambda p: -p[0])
-        for _, tr, refine in pending[:MAX_EXTRA_REFINED]:
-            c = refine(tr)
-            ct = finish(c) if c is not None else None
-            if ct is not None and ct and validate(ct):
-                return ct, True
-        return first, False
-
-    first, ok = attempt(CANDIDATE_FRACTIONS[0])
+    S = _Surface(P, H, Nrm, valid, tree_all, spacing, rho, med_abs, max_steps, step_dense, expected_length)
+    first, ok = _attempt(S, CANDIDATE_FRACTIONS[0], validate)
     if validate is None or ok:
         return first
     # the pattern is known and the strongest ridges are not the central crease (long faces:
     # transverse folds sharper than the central one leave it below the candidate threshold)
     for fraction in CANDIDATE_FRACTIONS[1:]:
-        ct, ok = attempt(fraction)
+        ct, ok = _attempt(S, fraction, validate)
         if ok:
             return ct
     return first
+
+
+@dataclass(frozen=True)
+class _Surface:
+    """The scan as :func:`extract_crease`'s steps see it (mm): vertices ``P``, APSS mean
+    curvature ``H`` and ``normals``, the vertices that may carry a ridge (``valid``), their
+    KD-tree, point spacing, trace scale ``rho``, median |H|, step budget, the dense
+    section step and (N+1) w when known."""
+
+    P: np.ndarray
+    H: np.ndarray
+    normals: np.ndarray
+    valid: np.ndarray
+    tree: object
+    spacing: float
+    rho: float
+    med_abs: float
+    max_steps: int
+    step_dense: float
+    expected_length: float | None
+
+    def score(self, length: float) -> float:
+        """Higher is better: closeness to (N+1) w when known, else the length."""
+        return -abs(length - self.expected_length) if self.expected_length else length
+
+
+def _up_of(S: _Surface, sign: int, p: np.ndarray) -> np.ndarray:
+    """The bisector of the fold at p: mean normal of the surface within half a support (both
+    flanks); from all vertices, so that it holds near the sheet's ends too, where no trusted
+    ridge candidates are left."""
+    j = S.tree.query_ball_point(p, 0.5 * S.rho)
+    if len(j) < 3:
+        _, j = S.tree.query(p, k=8)
+    v = sign * S.normals[np.atleast_1d(j)]
+    v = v[np.all(np.isfinite(v), axis=1)]
+    return _unit(v.sum(0)) if len(v) else np.full(3, np.nan)
+
+
+def _raw_traces(S: _Surface, sign: int, fraction: float) -> list:
+    """[(score, trace)] on the ridge candidates of one sign of H above ``fraction`` of its
+    peak, best first (empty when the peak is not sharp or the candidates too few)."""
+    sH = sign * S.H
+    peak = float(np.percentile(sH[S.valid], 99.5))
+    if not peak > MIN_PEAK_RATIO * S.med_abs:
+        return []
+    cand = S.valid & (sH > fraction * peak)
+    if cand.sum() < 20:
+        return []
+    from scipy.spatial import cKDTree
+
+    ci = np.flatnonzero(cand)
+    C, W = S.P[ci], sH[ci] - fraction * peak
+    tree = cKDTree(C)
+    # seeds spread over the candidates (farthest-point sampling from the strongest);
+    # cheap raw traces from all of them, refinement only for the most promising
+    seeds = [int(np.argmax(W))]
+    dmin = np.linalg.norm(C - C[seeds[0]], axis=1)
+    while len(seeds) < N_SEEDS and dmin.max() > 2 * S.rho:
+        seeds.append(int(np.argmax(dmin)))
+        dmin = np.minimum(dmin, np.linalg.norm(C - C[seeds[-1]], axis=1))
+    raw = []
+    for j in seeds:
+        tr = _trace_from(C[j], C, W, tree, S.rho, S.max_steps)
+        if tr is None or len(tr) < 3:
+            continue
+        raw.append((S.score(float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())), tr))
+    arc = _arc_trace(C, W, S.rho, S.expected_length, np.random.default_rng(0))
+    if arc is not None:
+        raw.append((S.score(float(np.linalg.norm(np.diff(arc, axis=0), axis=1).sum())), arc))
+    for tr in _stitch([t for _, t in raw], S.rho):
+        raw.append((S.score(float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())), tr))
+    raw.sort(key=lambda x: -x[0])
+    return raw
+
+
+def _sections(S: _Surface, tr: np.ndarray, up_of):
+    """Cross-sections on a dense resampling of a trace (vertices need several per face):
+    (trace, points, bends, rms, ok)."""
+    n_dense = max(len(tr), int(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum() / S.step_dense) + 1)
+    tr = resample(tr, n_dense)
+    pts, bends, rms, _ = _refine(S.P, S.tree, tr, up_of, S.rho, S.spacing)
+    ok = np.all(np.isfinite(pts), axis=1) & (bends >= MIN_FOLD_DEG)
+    if ok.sum() >= 10:
+        # a cross-section through a junction fits a second fold with a line: its
+        # flanks fit badly and its apex is pulled off the crease
+        ok &= rms <= MAX_SECTION_RMS * float(np.nanmedian(rms[ok]))
+    return tr, pts, bends, rms, ok
+
+
+def _refine_trace(S: _Surface, tr: np.ndarray, sign: int, failures: list):
+    """A raw trace -> (score, sign, trace, points, length, bends, rms, ok), or None (too
+    few folded cross-sections: their median bend goes to ``failures``; or it turned onto a
+    transverse crease)."""
+    up_of = partial(_up_of, S, sign)
+    tr, pts, bends, rms, ok = _sections(S, tr, up_of)
+    if ok.sum() < 3:
+        failures.append(float(np.nanmedian(bends)) if np.any(np.isfinite(bends)) else math.nan)
+        return None
+    kept = pts[ok]
+    before, after = _extend(S.P, S.tree, kept, up_of, S.rho, S.spacing, S.max_steps, 0.5 * S.rho)
+    full = _despike(np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))]), S.spacing)
+    if (len(before) or len(after)) and len(full) >= 3:
+        # the extension steps half a support at a time: section the whole crease
+        # again as densely as the trace, now that it reaches the ends
+        tr2, pts2, bends2, rms2, ok2 = _sections(S, full, up_of)
+        if ok2.sum() >= ok.sum():
+            tr, bends, rms, ok = tr2, bends2, rms2, ok2
+            full = _despike(pts2[ok2], S.spacing)
+    length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())
+    if _max_turn_deg(full, S.rho) > MAX_TRACE_TURN_DEG:
+        return None  # turned onto a transverse crease: not the central one
+    return (S.score(length), sign, tr, full, length, bends, rms, ok)
+
+
+def _finish(S: _Surface, cand) -> CreaseTrace:
+    """The checks on a refined candidate and, if it passes, its smoothing and continuation
+    to the surface's ends."""
+    _, sign, tr, pts, length, bends, rms, ok = cand
+    rho, expected_length = S.rho, S.expected_length
+    fold = float(np.nanmedian(bends[ok]))
+    # a ridge shorter than MIN_LENGTH_SUPPORTS supports is not taken for a crease running the
+    # sheet's length - unless the pattern is known and the ridge is as long as its central
+    # crease: short accordions ((N+1) w = 60 mm against a 6.5 mm support at filter scale 10)
+    min_length = MIN_LENGTH_SUPPORTS * rho
+    if expected_length:
+        min_length = max(min(min_length, (1.0 - SHORT_CREASE_MISMATCH) * expected_length),
+                         MIN_SHORT_SUPPORTS * rho)
+    if length < min_length:
+        return CreaseTrace(False, f"the longest crease found is only {length:.3g} mm long "
+                                  f"({length / rho:.2g} supports)", trace=tr, fold_deg=fold, sign=sign)
+    if len(pts) < 10:
+        return CreaseTrace(False, f"only {len(pts)} crease cross-sections could be fitted", trace=tr,
+                           fold_deg=fold, sign=sign)
+    if expected_length and abs(length - expected_length) > MAX_LENGTH_MISMATCH * expected_length:
+        return CreaseTrace(False, f"the best crease found is {length:.1f} mm long, but (N+1) w = "
+                                  f"{expected_length:.1f} mm", trace=tr, fold_deg=fold, sign=sign)
+    rough = float(np.median(_local_residuals(pts)))
+    if rough > MAX_ROUGHNESS * rho:
+        return CreaseTrace(False, f"the crease found is not a smooth curve (points {rough:.2g} mm off "
+                                  f"their local fit, > {MAX_ROUGHNESS:g} x the {rho:.2g} mm scale)",
+                           trace=tr, fold_deg=fold, sign=sign)
+    pts = _smooth_along(pts, SMOOTH_SUPPORTS * rho)
+    # before the continuation to the ends, which then follows the corrected tangents
+    # (measured: after it, 4/8 instead of 5/8 N=5 state scans within 0.3 mm, worst N=7 0.72 mm)
+    pts = _robust_lateral(pts, LATERAL_SUPPORTS * rho)
+    head, tail, ends_mm = _to_ends(S.P, S.tree, pts, rho, S.spacing, S.step_dense)
+    pts = np.vstack([head, pts, tail])
+    warnings = []
+    if max(ends_mm) > rho:
+        warnings.append(f"the crease was continued straight to the surface's ends by {ends_mm[0]:.1f} and "
+                        f"{ends_mm[1]:.1f} mm (no cross-section fitted there)")
+    if ok.mean() < 0.8:
+        warnings.append(f"{(~ok).sum()} of {len(ok)} crease cross-sections were dropped (holes, junctions)")
+    if expected_length and abs(length - expected_length) > 0.25 * expected_length:
+        warnings.append(f"crease length {length:.1f} mm differs from (N+1) w = {expected_length:.1f} mm")
+    up = _unit(np.mean([_up_of(S, sign, p) for p in pts], axis=0))
+    return CreaseTrace(True, "ok", pts, tr, up, fold, float(np.nanmedian(rms[ok])), sign, tuple(warnings),
+                       tuple(ends_mm), rho)
+
+
+def _attempt(S: _Surface, fraction: float, validate):
+    """(CreaseTrace, validated) with the ridge candidates above ``fraction`` of the peak:
+    the best refined candidate, or with ``validate`` the first that passes it (then up to
+    ``MAX_EXTRA_REFINED`` more raw traces are refined)."""
+    cands, pending, failures = [], [], []
+    for sign in (1, -1):
+        raw = _raw_traces(S, sign, fraction)
+        for _, tr in raw[:N_REFINED]:
+            c = _refine_trace(S, tr, sign, failures)
+            if c is not None:
+                cands.append(c)
+        pending.extend((score, tr, sign) for score, tr in raw[N_REFINED:])
+    cands.sort(key=lambda c: -c[0])
+    if not cands:
+        if failures:
+            f = float(np.nanmax(failures)) if np.any(np.isfinite(failures)) else math.nan
+            return CreaseTrace(False, f"the ridges found are not folds (largest median bend {f:.3g} deg, "
+                                      f"need {MIN_FOLD_DEG} deg)"), False
+        return CreaseTrace(False, "no sharp ridge in the curvature map (is this an accordion?)"), False
+    first = _finish(S, cands[0])
+    if validate is None or (first and validate(first)):
+        return first, bool(first)
+    for c in cands[1:]:
+        ct = _finish(S, c)
+        if ct and validate(ct):
+            return ct, True
+    # none of the first candidates is the central crease: refine the other raw traces
+    pending.sort(key=lambda p: -p[0])
+    for _, tr, sign in pending[:MAX_EXTRA_REFINED]:
+        c = _refine_trace(S, tr, sign, failures)
+        if c is not None:
+            ct = _finish(S, c)
+            if ct and validate(ct):
+                return ct, True
+    return first, False
