@@ -240,11 +240,12 @@ def _handler(args, out) -> dict:
         from .regime import measure_regime
 
         L = (args.N + 1) * args.w_mm if args.N is not None and args.w_mm is not None else None
-        evidence = {}
+        measured = []  # (crease points, their evidence): the points are kept, so `is` is safe
 
         def is_central(ct):
             # the central crease crosses the N transverse creases: its junctions show their folds
-            evidence[id(ct.points)] = ev = measure_regime(scan.vertices, ct.points, args.N, args.w_mm)
+            ev = measure_regime(scan.vertices, ct.points, args.N, args.w_mm)
+            measured.append((ct.points, ev))
             return ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N
 
         crease = extract_crease(scan.vertices, curv.mean, curv.normal, curv.support, trusted=trusted,
@@ -279,7 +280,9 @@ def _handler(args, out) -> dict:
         if math.isfinite(m.R) and m.fit.arc_angle_deg < 1.0:
             warnings.append("nearly straight: quote curvature_per_mm and its interval, not R")
         if args.N is not None and args.w_mm is not None:
-            ev = evidence.get(id(crease.points)) or measure_regime(scan.vertices, crease.points, args.N, args.w_mm)
+            ev = next((e for pts, e in measured if pts is crease.points), None)
+            if ev is None:
+                ev = measure_regime(scan.vertices, crease.points, args.N, args.w_mm)
             _check_junctions(ev, args.N)
             result["regime"] = ev["regime"]
             result["regime_evidence"] = ev

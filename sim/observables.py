@@ -144,30 +144,31 @@ def twist_profile(result) -> dict:
     """
     mesh, p = result.mesh, result.pattern
     m = (p.N + 1) // 2
-    out = {"s_mm": None}
-    out.update(_face_twist(result, m - 1, m, ""))
+    out, s_mm = _face_twist(result, m - 1, m, "")
     mirror = (p.N + 1 - m, p.N + 2 - m)
     if mesh.mirror_y is None and mirror != (m - 1, m):
-        out.update(_face_twist(result, *mirror, "_mirror"))
+        out.update(_face_twist(result, *mirror, "_mirror")[0])
     else:
-        out.update({f"{q}_{side}_mirror{u}": None for q, u in (("eta", ""), ("r", "_mm"), ("phi", "_rad"))
-                    for side in ("left", "right")})
-    out["s_mm"] = out.pop("_s_mm")
-    out.pop("_s_mm_mirror", None)
-    return out
+        out.update(_no_twist("_mirror"))
+    return {"s_mm": s_mm, **out}
 
 
-def _face_twist(result, crease_lo: int, crease_hi: int, suffix: str) -> dict:
+def _no_twist(suffix: str) -> dict:
+    """The profile keys of one face (names ending with ``suffix``), all None."""
+    return {key: None for side in ("left", "right")
+            for key in (f"eta_{side}{suffix}", f"r_{side}{suffix}_mm", f"phi_{side}{suffix}_rad")}
+
+
+def _face_twist(result, crease_lo: int, crease_hi: int, suffix: str) -> tuple[dict, list | None]:
     """Twist profiles of the face between transverse creases crease_lo and crease_hi
-    (indices of y = i w), both sides of the central crease; keys end with ``suffix``."""
+    (indices of y = i w), both sides of the central crease, keys ending with ``suffix``;
+    and the mid points of the right side's columns, mm (None when it has too few)."""
     from accordion.regime import rotation_profile
 
     mesh, x, p = result.mesh, result.x, result.pattern
     j_hi = int(np.argmin(np.abs(mesh.ys - crease_hi * p.w)))
     j_lo = int(np.argmin(np.abs(mesh.ys - crease_lo * p.w)))
-    out = {f"_s_mm{suffix}": None}
-    for side in ("left", "right"):
-        out.update({f"eta_{side}{suffix}": None, f"r_{side}{suffix}_mm": None, f"phi_{side}{suffix}_rad": None})
+    out, s_mm = _no_twist(suffix), None
     i0 = int(np.argmin(np.abs(mesh.xs)))
     used = mesh.in_faces
     k0 = 0
@@ -185,8 +186,8 @@ def _face_twist(result, crease_lo: int, crease_hi: int, suffix: str) -> dict:
         out[f"phi_{side}{suffix}_rad"] = phi.tolist()
         out[f"r_{side}{suffix}_mm"] = s.tolist()
         if side == "right":
-            out[f"_s_mm{suffix}"] = (0.5 * (s[1:] + s[:-1])).tolist()
-    return out
+            s_mm = (0.5 * (s[1:] + s[:-1])).tolist()
+    return out, s_mm
 
 
 def mean_curvature(x: np.ndarray, X: np.ndarray, faces: np.ndarray,
