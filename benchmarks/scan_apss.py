@@ -5,7 +5,12 @@ filter scale 10: pymeshlab "Colorize curvature (APSS)" (Mean/2), ours evaluating
 vertex, and ours with ``eval_spacing`` (APSS at one vertex per voxel of 0.25 supports,
 interpolated elsewhere).  At 100k the speed/accuracy chart sweeps filter scales 2-14 (the
 neighbour count grows as s^2).  Errors are relative to the largest |k|; wall-clock seconds
-on this machine (2 cores, shared), pymeshlab single-threaded as shipped.
+on this machine (2 cores, shared); every time is the fastest of 3 runs of that method (at
+1M vertices: 1 per pymeshlab setting, 2 of ours), because one run's time varies by up to
+1.7x with the shared machine's load.  pymeshlab runs in processes of its own, with one
+OpenMP thread and with its default (two here), and its faster setting counts (neither is
+consistently faster: at 100k / s = 10 one thread took 4.3-4.7 s and two 11.5-18 s, at
+s = 2 1.27 against 0.48 s); ours uses both cores.
 
     python benchmarks/scan_apss.py            # 100k sweep + 1M
     python benchmarks/scan_apss.py --quick    # 100k sweep only
@@ -32,6 +37,7 @@ FAST = 0.25
 
 
 def meshlab(S, s):
+    """pymeshlab's APSS Mean / 2, its wall time (the filter only) and the normals it used."""
     import pymeshlab
 
     ms = pymeshlab.MeshSet()
@@ -58,21 +64,73 @@ def row(name, n, s, dt, H, S, extra=None):
     return r
 
 
-def bench(n, scales, rows):
+def _meshlab_runs(V, F, s, repeats):
+    """pymeshlab ``repeats`` times in this (fresh) process: (H of the last run, the times,
+    normals)."""
+    from types import SimpleNamespace
+
+    S = SimpleNamespace(vertices=V, faces=F)
+    times = []
+    for _ in range(repeats):
+        Hm, dt, normals = meshlab(S, s)
+        times.append(dt)
+    return Hm, times, normals
+
+
+#: pymeshlab's OpenMP thread counts tried (None: its default, both cores)
+MESHLAB_THREADS = ("1", None)
+
+
+def meshlab_isolated(S, s, repeats):
+    """pymeshlab timed in spawned processes of its own, once with one OpenMP thread and once
+    with its default (both cores); its fastest time counts.  Its APSS filter is
+    OpenMP-parallel and its time on this 2-core machine depends on the thread count in no
+    consistent direction (measured 2026-12-12, 100k vertices: s = 10 4.3-4.7 s with one
+    thread against 11.5-18 s with two, s = 2 1.27 s against 0.48 s); after our numba
+    (OpenMP) loops in the same process it also varied up to 3x.  -> (H, times of every run,
+    normals, thread setting of the fastest run)."""
+    import multiprocessing as mp
+
+    best = None
+    times = []
+    old = os.environ.get("OMP_NUM_THREADS")
+    try:
+        for threads in MESHLAB_THREADS:
+            if threads is None:
+                os.environ.pop("OMP_NUM_THREADS", None)
+            else:
+                os.environ["OMP_NUM_THREADS"] = threads  # inherited by the spawned process only
+            with mp.get_context("spawn").Pool(1) as pool:
+                Hm, tm, normals = pool.apply(_meshlab_runs, (S.vertices, S.faces, s, repeats))
+            times += tm
+            if best is None or min(tm) < best[0]:
+                best = (min(tm), Hm, normals, threads or "default")
+    finally:
+        os.environ.pop("OMP_NUM_THREADS", None)
+        if old is not None:
+            os.environ["OMP_NUM_THREADS"] = old
+    return best[1], times, best[2], best[3]
+
+
+def bench(n, scales, rows, repeats, meshlab_repeats):
     S = torus(n=n, noise=0.1, rng=np.random.default_rng(0))
     for s in scales:
-        Hm, dtm, normals = meshlab(S, s)
-        rows.append(row("pymeshlab", len(S.vertices), s, dtm, Hm, S))
+        Hm, tm, normals, threads = meshlab_isolated(S, s, meshlab_repeats)
+        dtm = min(tm)
+        rows.append(row("pymeshlab", len(S.vertices), s, dtm, Hm, S, {"runs_s": tm, "omp_threads": threads}))
         for name, es in (("ours (every vertex)", None), (f"ours (eval_spacing {FAST})", FAST)):
-            t = time.perf_counter()
-            c = apss_curvature(S.vertices, normals, filter_scale=s, eval_spacing=es)
-            dt = time.perf_counter() - t
+            times = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                c = apss_curvature(S.vertices, normals, filter_scale=s, eval_spacing=es)
+                times.append(time.perf_counter() - t)
             d = np.abs(c.mean - Hm) / np.abs(Hm)
-            rows.append(row(name, len(S.vertices), s, dt, c.mean, S, {
+            rows.append(row(name, len(S.vertices), s, min(times), c.mean, S, {
+                "runs_s": times,
                 "median_neighbours": float(np.median(c.n_neighbours)),
                 "evaluated_fraction": float(c.evaluated.mean()),
                 "median_rel_diff_vs_meshlab": float(np.median(d)),
-                "speedup_vs_meshlab": dtm / dt,
+                "speedup_vs_meshlab": dtm / min(times),
             }))
 
 
@@ -125,9 +183,9 @@ def main():
     warm = torus(n=3000)
     apss_curvature(warm.vertices, warm.normals)  # numba compile outside the timings
     rows = []
-    bench(100_000, [2, 5, 10, 14], rows)
+    bench(100_000, [2, 5, 10, 14], rows, 3, 3)
     if not args.quick:
-        bench(1_000_000, [10], rows)
+        bench(1_000_000, [10], rows, 2, 1)
     meta = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
             "note": "shared 2-core machine; pymeshlab single-threaded, ours numba prange on all cores"}
     (OUT / "scan_apss.json").write_text(json.dumps({"meta": meta, "rows": rows}, indent=1))

@@ -1,19 +1,29 @@
 """numba kernel of :mod:`scan.apss`: per-vertex sphere fit, projection, exact MLS derivatives.
 
-Points arrive sorted by grid cell (cell size >= (1 + GATHER_MARGIN) x the largest support).  Each
-query gathers its candidate neighbours once into a local buffer (coordinates relative
-to the vertex, for round-off) and reuses them over the projection iterations; it
-regathers only when the projection moved further than GATHER_MARGIN supports.
+Points arrive sorted by grid cell (cell size >= (1 + GATHER_MARGIN) x the largest support
+/ reach).  Each query gathers its candidate neighbours once into a local buffer
+(coordinates relative to the vertex, for round-off) and reuses them over the projection
+iterations; it regathers only when the projection moved further than GATHER_MARGIN
+supports.
 
-The second derivatives of f(x) = u_c(x) + u_l(x).x + u_q(x)|x|^2 are propagated in
-forward mode: every quantity is a tuple (value, gradient[3], Hessian[6: xx xy xz yy yz zz]),
-starting from the 9 weighted moments and their exact derivatives (:func:`_moments`).
+The curvature is the Weingarten map of f(x) = u_c(x) + u_l(x).x + u_q(x)|x|^2, whose
+coefficients depend on x through the weights.  Two forward-mode passes: first order
+(value, gradient[3]) from w and grad w gives grad f, hence the normal and a tangent frame
+(e, f); then second order along e and f only (value, d_e, d_f, d_ee, d_ef, d_ff), which is
+all the Weingarten map needs (4 kernel rows x 9 moment channels per pass instead of the
+11 x 9 of the full 3-D Hessian).  Checked against central differences of f
+(tests/scan/test_apss.py).
 
 Speed (2026-12-12, noisy torus at filter scale 10, this 2-core AVX-512 machine): the loops
 over candidates are unit-stride reductions over a structure-of-arrays buffer with fastmath,
 which LLVM vectorises; 1/h^2 is stored per candidate so that no division blocks it; the
 gather skips cells beyond their largest support.  Kernel seconds at 100k / 1M vertices
-1.45 / 18.6 before, 0.57 / 7.4 after, results equal to 1e-10 relative.
+1.45 / 18.6 before, 0.57 / 7.4 after, results equal to 1e-10 relative.  Then (same day,
+the whole apss_curvature call, median of 5 / 3 runs): cells of half the gather
+radius above s = 8 (reach 2; fewer points tested), gather margin 0.05 instead of 0.1 supports
+(10% instead of 21% of the candidates outside their support), the tangent-frame Hessian
+and a structure-of-arrays point table for the gather's tests: 0.87 -> 0.54 s (100k) and
+10.1 -> 7.2 s (1M), H equal to 6e-11 of max |H|.
 """
 
 from __future__ import annotations
@@ -24,59 +34,7 @@ import numpy as np
 
 from accordion._numba import nb
 
-GATHER_MARGIN = 0.1  # regather when the projection moved further than this x support
-
-
-# ---- second-order forward-mode arithmetic on 10-tuples --------------------------------
-@nb.njit(inline="always", cache=True)
-def _dadd(a, b):
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4],
-            a[5] + b[5], a[6] + b[6], a[7] + b[7], a[8] + b[8], a[9] + b[9])
-
-
-@nb.njit(inline="always", cache=True)
-def _dscale(a, s):
-    return (a[0] * s, a[1] * s, a[2] * s, a[3] * s, a[4] * s,
-            a[5] * s, a[6] * s, a[7] * s, a[8] * s, a[9] * s)
-
-
-@nb.njit(inline="always", cache=True)
-def _dmul(a, b):
-    av, bv = a[0], b[0]
-    return (
-        av * bv,
-        av * b[1] + bv * a[1],
-        av * b[2] + bv * a[2],
-        av * b[3] + bv * a[3],
-        av * b[4] + bv * a[4] + 2.0 * a[1] * b[1],
-        av * b[5] + bv * a[5] + a[1] * b[2] + a[2] * b[1],
-        av * b[6] + bv * a[6] + a[1] * b[3] + a[3] * b[1],
-        av * b[7] + bv * a[7] + 2.0 * a[2] * b[2],
-        av * b[8] + bv * a[8] + a[2] * b[3] + a[3] * b[2],
-        av * b[9] + bv * a[9] + 2.0 * a[3] * b[3],
-    )
-
-
-@nb.njit(inline="always", cache=True)
-def _dinv(b):
-    v = 1.0 / b[0]
-    v2 = v * v
-    v3 = 2.0 * v2 * v
-    return (
-        v,
-        -b[1] * v2, -b[2] * v2, -b[3] * v2,
-        -b[4] * v2 + v3 * b[1] * b[1],
-        -b[5] * v2 + v3 * b[1] * b[2],
-        -b[6] * v2 + v3 * b[1] * b[3],
-        -b[7] * v2 + v3 * b[2] * b[2],
-        -b[8] * v2 + v3 * b[2] * b[3],
-        -b[9] * v2 + v3 * b[3] * b[3],
-    )
-
-
-@nb.njit(inline="always", cache=True)
-def _dconst(c):
-    return (c, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+GATHER_MARGIN = 0.05  # regather when the projection moved further than this x support
 
 
 # ---- the sphere fit ----------------------------------------------------------------------
@@ -86,9 +44,9 @@ def _dconst(c):
 # the curvature evaluation ~4x faster than the point-by-point loop of 9 x 11 accumulators).
 _PX, _PY, _PZ, _NX, _NY, _NZ, _PN, _PP, _IH2 = range(9)
 N_ROWS = 9
-# kernel rows of the curvature evaluation: w, grad w (3), the isotropic and d d^T parts of
-# the Hessian of w (1 + 6)
-N_KERNEL = 11
+# kernel rows of the curvature evaluation (one pass at a time): w and grad w (3), then the
+# isotropic part of the Hessian of w and its d d^T part in the tangent frame (aa, ab, bb)
+N_KERNEL = 4
 
 
 @nb.njit(cache=True, fastmath=True)  # not inline="always": numba-inlined, the loop is not vectorised
@@ -161,9 +119,10 @@ def _project(x0, x1, x2, uc, ul0, ul1, ul2, uq, hmax):
 
 
 @nb.njit(cache=True, fastmath=True)
-def _kernel_rows(y0, y1, y2, cb, m, kb):
-    """Weight, its gradient and Hessian parts at y for every candidate -> kb rows; returns the
-    number of candidates inside their support."""
+def _gradient_rows(y0, y1, y2, cb, m, kb):
+    """w and grad w at y for every candidate -> kb rows 0-3; returns the number of candidates
+    inside their support.  w = (1 - u)^4, u = |d|^2 / h^2, d = y - p:
+    grad w = a d with a = -8 (1 - u)^3 / h^2."""
     nnb = 0
     for j in range(m):
         d0 = y0 - cb[_PX, j]
@@ -175,85 +134,188 @@ def _kernel_rows(y0, y1, y2, cb, m, kb):
         t = max(1.0 - u, 0.0)
         t2 = t * t
         a = -8.0 * t2 * t * ih2
-        b = 48.0 * t2 * ih2 * ih2
         kb[0, j] = t2 * t2
         kb[1, j] = a * d0
         kb[2, j] = a * d1
         kb[3, j] = a * d2
-        kb[4, j] = a
-        kb[5, j] = b * d0 * d0
-        kb[6, j] = b * d0 * d1
-        kb[7, j] = b * d0 * d2
-        kb[8, j] = b * d1 * d1
-        kb[9, j] = b * d1 * d2
-        kb[10, j] = b * d2 * d2
     return nnb
 
 
 @nb.njit(cache=True, fastmath=True)
+def _tangent_hessian_rows(y0, y1, y2, e0, e1, e2, f0, f1, f2, cb, m, kb):
+    """The Hessian of w, a I + b d d^T with b = 48 (1 - u)^2 / h^4, in the tangent frame (e, f):
+    kb rows a, b (d.e)^2, b (d.e)(d.f), b (d.f)^2."""
+    for j in range(m):
+        d0 = y0 - cb[_PX, j]
+        d1 = y1 - cb[_PY, j]
+        d2 = y2 - cb[_PZ, j]
+        ih2 = cb[_IH2, j]
+        u = (d0 * d0 + d1 * d1 + d2 * d2) * ih2
+        t = max(1.0 - u, 0.0)
+        t2 = t * t
+        b = 48.0 * t2 * ih2 * ih2
+        de = d0 * e0 + d1 * e1 + d2 * e2
+        df = d0 * f0 + d1 * f1 + d2 * f2
+        bde = b * de
+        kb[0, j] = -8.0 * t2 * t * ih2
+        kb[1, j] = bde * de
+        kb[2, j] = bde * df
+        kb[3, j] = b * df * df
+
+
+@nb.njit(cache=True, fastmath=True)
 def _moments(kb, cb, m, M):
-    """M[c, k] = sum_j channel_c(j) kb[k, j] for the 9 channels (1, p, n, p.n, |p|^2)."""
-    for k in range(N_KERNEL):
-        s = 0.0
-        for j in range(m):
-            s += kb[k, j]
-        M[0, k] = s
-    for c in range(8):
-        s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = s8 = s9 = s10 = 0.0
-        for j in range(m):
-            v = cb[c, j]
-            s0 += kb[0, j] * v
-            s1 += kb[1, j] * v
-            s2 += kb[2, j] * v
-            s3 += kb[3, j] * v
-            s4 += kb[4, j] * v
-            s5 += kb[5, j] * v
-            s6 += kb[6, j] * v
-            s7 += kb[7, j] * v
-            s8 += kb[8, j] * v
-            s9 += kb[9, j] * v
-            s10 += kb[10, j] * v
-        M[c + 1, 0], M[c + 1, 1], M[c + 1, 2], M[c + 1, 3] = s0, s1, s2, s3
-        M[c + 1, 4], M[c + 1, 5], M[c + 1, 6], M[c + 1, 7] = s4, s5, s6, s7
-        M[c + 1, 8], M[c + 1, 9], M[c + 1, 10] = s8, s9, s10
+    """M[c, k] = sum_j channel_c(j) kb[k, j] for the 4 kernel rows and the 9 channels
+    (1, p, n, p.n, |p|^2), three channels per pass over the candidates (12 accumulators stay
+    in registers; 4 + 3 loads per 12 multiply-adds)."""
+    for g in range(3):
+        a0 = a1 = a2 = a3 = b0 = b1 = b2 = b3 = c0 = c1 = c2 = c3 = 0.0
+        if g == 0:  # channels 1, px, py
+            for j in range(m):
+                k0, k1, k2, k3 = kb[0, j], kb[1, j], kb[2, j], kb[3, j]
+                v, w = cb[_PX, j], cb[_PY, j]
+                a0 += k0
+                a1 += k1
+                a2 += k2
+                a3 += k3
+                b0 += k0 * v
+                b1 += k1 * v
+                b2 += k2 * v
+                b3 += k3 * v
+                c0 += k0 * w
+                c1 += k1 * w
+                c2 += k2 * w
+                c3 += k3 * w
+        else:  # channels (pz, nx, ny), (nz, p.n, |p|^2)
+            r = 3 * g - 1
+            for j in range(m):
+                k0, k1, k2, k3 = kb[0, j], kb[1, j], kb[2, j], kb[3, j]
+                u, v, w = cb[r, j], cb[r + 1, j], cb[r + 2, j]
+                a0 += k0 * u
+                a1 += k1 * u
+                a2 += k2 * u
+                a3 += k3 * u
+                b0 += k0 * v
+                b1 += k1 * v
+                b2 += k2 * v
+                b3 += k3 * v
+                c0 += k0 * w
+                c1 += k1 * w
+                c2 += k2 * w
+                c3 += k3 * w
+        c = 3 * g
+        M[c, 0], M[c, 1], M[c, 2], M[c, 3] = a0, a1, a2, a3
+        M[c + 1, 0], M[c + 1, 1], M[c + 1, 2], M[c + 1, 3] = b0, b1, b2, b3
+        M[c + 2, 0], M[c + 2, 1], M[c + 2, 2], M[c + 2, 3] = c0, c1, c2, c3
+
+
+# ---- first-order forward mode on 4-tuples (value, gradient[3]) -------------------------
+@nb.njit(inline="always", cache=True)
+def _gadd(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3])
+
+
+@nb.njit(inline="always", cache=True)
+def _gscale(a, s):
+    return (a[0] * s, a[1] * s, a[2] * s, a[3] * s)
+
+
+@nb.njit(inline="always", cache=True)
+def _gmul(a, b):
+    return (a[0] * b[0], a[0] * b[1] + b[0] * a[1], a[0] * b[2] + b[0] * a[2], a[0] * b[3] + b[0] * a[3])
+
+
+@nb.njit(inline="always", cache=True)
+def _ginv(b):
+    v = 1.0 / b[0]
+    v2 = -v * v
+    return (v, b[1] * v2, b[2] * v2, b[3] * v2)
+
+
+# ---- second order along two directions on 6-tuples (value, d_e, d_f, d_ee, d_ef, d_ff) --
+@nb.njit(inline="always", cache=True)
+def _tadd(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], a[4] + b[4], a[5] + b[5])
+
+
+@nb.njit(inline="always", cache=True)
+def _tscale(a, s):
+    return (a[0] * s, a[1] * s, a[2] * s, a[3] * s, a[4] * s, a[5] * s)
+
+
+@nb.njit(inline="always", cache=True)
+def _tmul(a, b):
+    av, bv = a[0], b[0]
+    return (
+        av * bv,
+        av * b[1] + bv * a[1],
+        av * b[2] + bv * a[2],
+        av * b[3] + bv * a[3] + 2.0 * a[1] * b[1],
+        av * b[4] + bv * a[4] + a[1] * b[2] + a[2] * b[1],
+        av * b[5] + bv * a[5] + 2.0 * a[2] * b[2],
+    )
+
+
+@nb.njit(inline="always", cache=True)
+def _tinv(b):
+    v = 1.0 / b[0]
+    v2 = v * v
+    v3 = 2.0 * v2 * v
+    return (
+        v,
+        -b[1] * v2, -b[2] * v2,
+        -b[3] * v2 + v3 * b[1] * b[1],
+        -b[4] * v2 + v3 * b[1] * b[2],
+        -b[5] * v2 + v3 * b[2] * b[2],
+    )
+
+
+@nb.njit(inline="always", cache=True)
+def _mls_function(S0, Sp0, Sp1, Sp2, Sn0, Sn1, Sn2, Spn, Spp, X0, X1, X2, XX, beta, add, mul, inv, scale):
+    """f = u_c + u_l.x + u_q |x|^2 of the sphere fitted to the weighted moments, in whatever
+    forward-mode algebra (add, mul, inv, scale) the moments are given; -> (ok, f)."""
+    i0 = inv(S0)
+    mp0, mp1, mp2 = mul(Sp0, i0), mul(Sp1, i0), mul(Sp2, i0)
+    mn0, mn1, mn2 = mul(Sn0, i0), mul(Sn1, i0), mul(Sn2, i0)
+    num = add(Spn, scale(add(add(mul(Sp0, mn0), mul(Sp1, mn1)), mul(Sp2, mn2)), -1.0))
+    den = add(Spp, scale(add(add(mul(Sp0, mp0), mul(Sp1, mp1)), mul(Sp2, mp2)), -1.0))
+    if den[0] <= 0.0:
+        return False, X0
+    uq = scale(mul(num, inv(den)), 0.5 * beta)
+    m2uq = scale(uq, -2.0)
+    ul0 = add(mn0, mul(m2uq, mp0))
+    ul1 = add(mn1, mul(m2uq, mp1))
+    ul2 = add(mn2, mul(m2uq, mp2))
+    uc = scale(add(add(add(mul(ul0, mp0), mul(ul1, mp1)), mul(ul2, mp2)), mul(uq, mul(Spp, i0))), -1.0)
+    return True, add(add(add(uc, mul(ul0, X0)), add(mul(ul1, X1), mul(ul2, X2))), mul(uq, XX))
 
 
 @nb.njit(cache=True)
 def _curvature_at(y0, y1, y2, cb, m, beta, kb, M):
     """Exact gradient and Hessian of the MLS function at y -> (ok, H, K, k1, k2, n, number of
-    neighbours, weighted centroid)."""
-    nnb = _kernel_rows(y0, y1, y2, cb, m, kb)
+    neighbours, weighted centroid).
+
+    Two passes over the candidates: w and grad w give f and grad f, hence the normal n and a
+    tangent frame (e, f); then only the tangent block of the Hessian is needed, e^T Hf e,
+    e^T Hf f, f^T Hf f, propagated in second-order forward mode along e and f (4 kernel rows
+    x 9 channels per pass instead of the 11 x 9 of the full Hessian).
+    """
+    nnb = _gradient_rows(y0, y1, y2, cb, m, kb)
     _moments(kb, cb, m, M)
     bad = (False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, nnb, 0.0, 0.0, 0.0)
     if M[0, 0] <= 0.0:
         return bad
     mc0, mc1, mc2 = M[1, 0] / M[0, 0], M[2, 0] / M[0, 0], M[3, 0] / M[0, 0]
-    D = []
-    for c in range(9):
-        A = M[c, 4]
-        D.append((M[c, 0], M[c, 1], M[c, 2], M[c, 3],
-                  A + M[c, 5], M[c, 6], M[c, 7], A + M[c, 8], M[c, 9], A + M[c, 10]))
-    S0, Sp0, Sp1, Sp2, Sn0, Sn1, Sn2, Spn, Spp = D[0], D[1], D[2], D[3], D[4], D[5], D[6], D[7], D[8]
-    i0 = _dinv(S0)
-    mp0, mp1, mp2 = _dmul(Sp0, i0), _dmul(Sp1, i0), _dmul(Sp2, i0)
-    mn0, mn1, mn2 = _dmul(Sn0, i0), _dmul(Sn1, i0), _dmul(Sn2, i0)
-    num = _dadd(Spn, _dscale(_dadd(_dadd(_dmul(Sp0, mn0), _dmul(Sp1, mn1)), _dmul(Sp2, mn2)), -1.0))
-    den = _dadd(Spp, _dscale(_dadd(_dadd(_dmul(Sp0, mp0), _dmul(Sp1, mp1)), _dmul(Sp2, mp2)), -1.0))
-    if den[0] <= 0.0:
+    G = [(M[c, 0], M[c, 1], M[c, 2], M[c, 3]) for c in range(9)]
+    X0 = (y0, 1.0, 0.0, 0.0)
+    X1 = (y1, 0.0, 1.0, 0.0)
+    X2 = (y2, 0.0, 0.0, 1.0)
+    XX = (y0 * y0 + y1 * y1 + y2 * y2, 2.0 * y0, 2.0 * y1, 2.0 * y2)
+    ok, g = _mls_function(G[0], G[1], G[2], G[3], G[4], G[5], G[6], G[7], G[8], X0, X1, X2, XX, beta,
+                          _gadd, _gmul, _ginv, _gscale)
+    if not ok:
         return bad
-    uq = _dscale(_dmul(num, _dinv(den)), 0.5 * beta)
-    m2uq = _dscale(uq, -2.0)
-    ul0 = _dadd(mn0, _dmul(m2uq, mp0))
-    ul1 = _dadd(mn1, _dmul(m2uq, mp1))
-    ul2 = _dadd(mn2, _dmul(m2uq, mp2))
-    uc = _dscale(_dadd(_dadd(_dadd(_dmul(ul0, mp0), _dmul(ul1, mp1)), _dmul(ul2, mp2)),
-                       _dmul(uq, _dmul(Spp, i0))), -1.0)
-    X0 = (y0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    X1 = (y1, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    X2 = (y2, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    XX = (y0 * y0 + y1 * y1 + y2 * y2, 2.0 * y0, 2.0 * y1, 2.0 * y2, 2.0, 0.0, 0.0, 2.0, 0.0, 2.0)
-    f = _dadd(_dadd(_dadd(uc, _dmul(ul0, X0)), _dadd(_dmul(ul1, X1), _dmul(ul2, X2))), _dmul(uq, XX))
-    g0, g1, g2 = f[1], f[2], f[3]
+    g0, g1, g2 = g[1], g[2], g[3]
     lg = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
     if not lg > 0.0:
         return bad
@@ -268,34 +330,61 @@ def _curvature_at(y0, y1, y2, cb, m, beta, kb, M):
     b0 = n1 * a2 - n2 * a1
     b1 = n2 * a0 - n0 * a2
     b2 = n0 * a1 - n1 * a0
-    h00, h01, h02, h11, h12, h22 = f[4], f[5], f[6], f[7], f[8], f[9]
-    # Hf t
-    ha0 = h00 * a0 + h01 * a1 + h02 * a2
-    ha1 = h01 * a0 + h11 * a1 + h12 * a2
-    ha2 = h02 * a0 + h12 * a1 + h22 * a2
-    hb0 = h00 * b0 + h01 * b1 + h02 * b2
-    hb1 = h01 * b0 + h11 * b1 + h12 * b2
-    hb2 = h02 * b0 + h12 * b1 + h22 * b2
-    m00 = (a0 * ha0 + a1 * ha1 + a2 * ha2) / lg
-    m01 = (a0 * hb0 + a1 * hb1 + a2 * hb2) / lg
-    m11 = (b0 * hb0 + b1 * hb1 + b2 * hb2) / lg
+    # first derivatives along a, b of each moment, from the gradient pass
+    D = []
+    for c in range(9):
+        D.append((M[c, 1] * a0 + M[c, 2] * a1 + M[c, 3] * a2, M[c, 1] * b0 + M[c, 2] * b1 + M[c, 3] * b2))
+    _tangent_hessian_rows(y0, y1, y2, a0, a1, a2, b0, b1, b2, cb, m, kb)
+    _moments(kb, cb, m, M)
+    T = []
+    for c in range(9):
+        iso = M[c, 0]
+        T.append((G[c][0], D[c][0], D[c][1], iso + M[c, 1], M[c, 2], iso + M[c, 3]))
+    ya = y0 * a0 + y1 * a1 + y2 * a2
+    yb = y0 * b0 + y1 * b1 + y2 * b2
+    Y0 = (y0, a0, b0, 0.0, 0.0, 0.0)
+    Y1 = (y1, a1, b1, 0.0, 0.0, 0.0)
+    Y2 = (y2, a2, b2, 0.0, 0.0, 0.0)
+    YY = (XX[0], 2.0 * ya, 2.0 * yb, 2.0, 0.0, 2.0)  # |a| = |b| = 1, a.b = 0
+    ok, f = _mls_function(T[0], T[1], T[2], T[3], T[4], T[5], T[6], T[7], T[8], Y0, Y1, Y2, YY, beta,
+                          _tadd, _tmul, _tinv, _tscale)
+    if not ok:
+        return bad
+    m00 = f[3] / lg
+    m01 = f[4] / lg
+    m11 = f[5] / lg
     H = 0.5 * (m00 + m11)
     K = m00 * m11 - m01 * m01
     disc = math.sqrt(0.25 * (m00 - m11) ** 2 + m01 * m01)
     return True, H, K, H + disc, H - disc, n0, n1, n2, nnb, mc0, mc1, mc2
 
 
+# rows of the cell-sorted point table ``PT`` (structure of arrays: unit-stride tests)
+_TX, _TY, _TZ, _TNX, _TNY, _TNZ, _TH, _TIH2 = range(8)
+
+
+@nb.njit(cache=True, fastmath=True)
+def _test_range(PT, s, e, gx, gy, gz, margin, fb):
+    """fb[t] = whether point s + t lies within its support + margin of g (vectorised)."""
+    for p in range(s, e):
+        dx = PT[_TX, p] - gx
+        dy = PT[_TY, p] - gy
+        dz = PT[_TZ, p] - gz
+        r = PT[_TH, p] + margin
+        fb[p - s] = dx * dx + dy * dy + dz * dz < r * r
+
+
 @nb.njit(cache=True)
-def _gather(gx, gy, gz, x0, Ps, Ns, Hs, IH2s, starts, dims, lo, cell, hcell, margin, cb, ib):
+def _gather(gx, gy, gz, x0, PT, starts, dims, lo, cell, reach, hcell, margin, cb, ib, fb):
     """Copy the candidates of gather centre g (global coords) into ``cb``, relative to x0.
 
-    A point p is a candidate when |p - g| < h_p + margin.  Of the 3 x 3 x 3 cells around g's,
-    a cell is visited only if its box is nearer to g than its largest support (``hcell``)
-    plus the margin: with noisy radii the largest support, which sets the cell size, is
-    1.3-1.6 x the median (torus, 100k-1M vertices), and this test halves the points tested
-    at 1M vertices.  The test writes every tested index and advances only past candidates
-    (no branch to mispredict; about a quarter of the tested points are candidates); the
-    candidates' rows are copied afterwards.
+    A point p is a candidate when |p - g| < h_p + margin.  Of the (2 reach + 1)^3 cells
+    around g's, a cell is visited only if its box is nearer to g than its largest support
+    (``hcell``) plus the margin: with noisy radii the largest support, which sets the cell
+    size, is 1.3-1.6 x the median (torus, 100k-1M vertices).  A cell's points are tested in
+    one vectorised pass (``_test_range``), then compacted without branches (every tested
+    index written, the count advanced past candidates); the candidates' rows are copied
+    afterwards.
     """
     fi = (gx - lo[0]) / cell
     fj = (gy - lo[1]) / cell
@@ -304,41 +393,39 @@ def _gather(gx, gy, gz, x0, Ps, Ns, Hs, IH2s, starts, dims, lo, cell, hcell, mar
     cj = min(max(int(fj), 0), dims[1] - 1)
     ck = min(max(int(fk), 0), dims[2] - 1)
     m = 0
-    for i in range(max(ci - 1, 0), min(ci + 2, dims[0])):
+    for i in range(max(ci - reach, 0), min(ci + reach + 1, dims[0])):
         ex = max(i - fi, fi - (i + 1), 0.0) * cell
-        for j in range(max(cj - 1, 0), min(cj + 2, dims[1])):
+        for j in range(max(cj - reach, 0), min(cj + reach + 1, dims[1])):
             ey = max(j - fj, fj - (j + 1), 0.0) * cell
             exy = ex * ex + ey * ey
             base = (i * dims[1] + j) * dims[2]
-            for k in range(max(ck - 1, 0), min(ck + 2, dims[2])):
+            for k in range(max(ck - reach, 0), min(ck + reach + 1, dims[2])):
                 c = base + k
                 ez = max(k - fk, fk - (k + 1), 0.0) * cell
                 r = hcell[c] + margin
                 if exy + ez * ez >= r * r:  # also skips empty cells (hcell 0)
                     continue
-                for p in range(starts[c], starts[c + 1]):
-                    dx = Ps[p, 0] - gx
-                    dy = Ps[p, 1] - gy
-                    dz = Ps[p, 2] - gz
-                    r = Hs[p] + margin
-                    ib[m] = p
-                    m += dx * dx + dy * dy + dz * dz < r * r
+                s, e = starts[c], starts[c + 1]
+                _test_range(PT, s, e, gx, gy, gz, margin, fb)
+                for t in range(e - s):
+                    ib[m] = s + t
+                    m += fb[t]
     for a in range(m):
         p = ib[a]
-        px = Ps[p, 0] - x0[0]
-        py = Ps[p, 1] - x0[1]
-        pz = Ps[p, 2] - x0[2]
-        nx, ny, nz = Ns[p, 0], Ns[p, 1], Ns[p, 2]
+        px = PT[_TX, p] - x0[0]
+        py = PT[_TY, p] - x0[1]
+        pz = PT[_TZ, p] - x0[2]
+        nx, ny, nz = PT[_TNX, p], PT[_TNY, p], PT[_TNZ, p]
         cb[_PX, a], cb[_PY, a], cb[_PZ, a] = px, py, pz
         cb[_NX, a], cb[_NY, a], cb[_NZ, a] = nx, ny, nz
         cb[_PN, a] = px * nx + py * ny + pz * nz
         cb[_PP, a] = px * px + py * py + pz * pz
-        cb[_IH2, a] = IH2s[p]
+        cb[_IH2, a] = PT[_TIH2, p]
     return m
 
 
 @nb.njit(parallel=True, cache=True)
-def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, hcell, q, cap, tol, max_iter, beta, min_nb):
+def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, reach, hcell, q, cap, tol, max_iter, beta, min_nb):
     """APSS at the query points q (indices into the cell-sorted arrays)."""
     nq = len(q)
     outH = np.full(nq, np.nan)
@@ -354,11 +441,20 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, hcell, q, cap, tol, max_ite
     hmax = 0.0
     for i in range(len(Hs)):
         hmax = max(hmax, Hs[i])
-    IH2s = 1.0 / (Hs * Hs)
+    PT = np.empty((8, len(Hs)))
+    for i in nb.prange(len(Hs)):
+        PT[_TX, i], PT[_TY, i], PT[_TZ, i] = Ps[i, 0], Ps[i, 1], Ps[i, 2]
+        PT[_TNX, i], PT[_TNY, i], PT[_TNZ, i] = Ns[i, 0], Ns[i, 1], Ns[i, 2]
+        PT[_TH, i] = Hs[i]
+        PT[_TIH2, i] = 1.0 / (Hs[i] * Hs[i])
+    cellmax = 0
+    for c in range(len(starts) - 1):
+        cellmax = max(cellmax, starts[c + 1] - starts[c])
     for c in nb.prange(nchunk):
         cb = np.empty((N_ROWS, cap))
         kb = np.empty((N_KERNEL, cap))
         ib = np.empty(cap, dtype=np.int64)
+        fb = np.empty(cellmax, dtype=np.bool_)
         M = np.empty((9, N_KERNEL))
         x0 = np.empty(3)
         for qi in range(c * nq // nchunk, (c + 1) * nq // nchunk):
@@ -366,7 +462,7 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, hcell, q, cap, tol, max_ite
             x0[0], x0[1], x0[2] = Ps[v, 0], Ps[v, 1], Ps[v, 2]
             hv = Hs[v]
             margin = GATHER_MARGIN * hv
-            m = _gather(x0[0], x0[1], x0[2], x0, Ps, Ns, Hs, IH2s, starts, dims, lo, cell, hcell, margin, cb, ib)
+            m = _gather(x0[0], x0[1], x0[2], x0, PT, starts, dims, lo, cell, reach, hcell, margin, cb, ib, fb)
             g0 = g1 = g2 = 0.0  # gather centre, local coords
             y0 = y1 = y2 = 0.0
             ok = True
@@ -377,8 +473,8 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, hcell, q, cap, tol, max_ite
                 dg = (y0 - g0) ** 2 + (y1 - g1) ** 2 + (y2 - g2) ** 2
                 if dg > margin * margin:
                     g0, g1, g2 = y0, y1, y2
-                    m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, Ps, Ns, Hs, IH2s, starts, dims,
-                                lo, cell, hcell, margin, cb, ib)
+                    m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, PT, starts, dims,
+                                lo, cell, reach, hcell, margin, cb, ib, fb)
                 ok, uc, ul0, ul1, ul2, uq, nnb = _fit_sphere(y0, y1, y2, cb, m, beta)
                 if not ok or nnb < min_nb:
                     ok = False
@@ -395,8 +491,8 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, hcell, q, cap, tol, max_ite
                 continue
             dg = (y0 - g0) ** 2 + (y1 - g1) ** 2 + (y2 - g2) ** 2
             if dg > margin * margin:
-                m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, Ps, Ns, Hs, IH2s, starts, dims,
-                            lo, cell, hcell, margin, cb, ib)
+                m = _gather(x0[0] + y0, x0[1] + y1, x0[2] + y2, x0, PT, starts, dims,
+                            lo, cell, reach, hcell, margin, cb, ib, fb)
             ok, H, K, k1, k2, n0, n1, n2, nnb, mp0, mp1, mp2 = _curvature_at(y0, y1, y2, cb, m, beta, kb, M)
             outnb[qi] = nnb
             if not ok or nnb < min_nb:

@@ -270,13 +270,13 @@ def apss_curvature(
         evaluate = where & _voxel_representatives(P, eval_spacing * float(np.median(h)))
     where_idx = np.flatnonzero(evaluate).astype(np.int64)
 
-    grid = _grid(P, h)
+    grid = _grid(P, h, 2 if np.median(h) > FINE_CELLS_ABOVE * np.median(r) else 1)
     Ps, Ns, Hs = P[grid.order], Nn[grid.order], h[grid.order]
     inv = np.empty(n, dtype=np.int64)
     inv[grid.order] = np.arange(n)
     q = np.sort(inv[where_idx])  # query in cell order for locality
     out = _k.apss_all(
-        Ps, Ns, Hs, r[grid.order], grid.starts, grid.dims, grid.lo, grid.cell, grid.hcell, q,
+        Ps, Ns, Hs, r[grid.order], grid.starts, grid.dims, grid.lo, grid.cell, grid.reach, grid.hcell, q,
         grid.capacity, float(tol), int(max_iterations), float(beta), MIN_NEIGHBOURS,
     )
     Hq, Kq, k1q, k2q, nq, yq, nnb, off, iters = out
@@ -300,32 +300,41 @@ def apss_curvature(
 
 @dataclass(frozen=True)
 class _Grid:
-    """Points sorted into cubic cells: cell c holds the points order[starts[c]:starts[c + 1]]."""
+    """Points sorted into cubic cells: cell c holds the points order[starts[c]:starts[c + 1]];
+    every candidate of a gather lies within ``reach`` cells of the gather centre's cell."""
 
     order: np.ndarray
     starts: np.ndarray
     dims: np.ndarray
     lo: np.ndarray
     cell: float
+    reach: int
     hcell: np.ndarray
     capacity: int
 
 
-def _grid(P: np.ndarray, h: np.ndarray) -> _Grid:
-    """Cells of (1 + gather margin) x the largest support, with each cell's largest support
-    (``hcell``) and the most points any 3 x 3 x 3 block holds (``capacity``, the size of a
-    gather buffer)."""
-    order, starts, dims, lo, cell = _cells(P, (1.0 + _k.GATHER_MARGIN) * float(h.max()))
+#: Gather cells of half the gather radius when the median support exceeds this many point
+#: radii, else of the whole radius.  Measured (noisy 100k torus, minimum of 3 runs, seconds
+#: for 1 / 2 / 3 cells per radius): s = 2: 0.20 / 0.24 / 0.40, s = 5: 0.27 / 0.27 / 0.31,
+#: s = 7: 0.35 / 0.38 / 0.39, s = 10: 0.56 / 0.53 / 0.54, s = 14: 1.07 / 0.87 / 0.89.
+FINE_CELLS_ABOVE = 8.0
+
+
+def _grid(P: np.ndarray, h: np.ndarray, split: int = 1) -> _Grid:
+    """Cells of (1 + gather margin) x the largest support / ``split``, with each cell's largest
+    support (``hcell``) and the most points any block of (2 split + 1)^3 cells holds
+    (``capacity``, the size of a gather buffer)."""
+    order, starts, dims, lo, cell = _cells(P, (1.0 + _k.GATHER_MARGIN) * float(h.max()) / split)
     counts = np.diff(starts)
     full = np.flatnonzero(counts)
     hcell = np.zeros(len(counts))
     hcell[full] = np.maximum.reduceat(h[order], starts[full])
     box = counts.reshape(tuple(dims))
-    for ax in range(3):  # sum over the 3 cells along each axis
-        pad = [(1, 1) if a == ax else (0, 0) for a in range(3)]
-        c = np.pad(box, pad)
-        box = sum(np.take(c, np.arange(o, o + box.shape[ax]), axis=ax) for o in range(3))
-    return _Grid(order, starts, dims, lo, cell, hcell, max(int(box.max()), 1))
+    for ax in range(3):  # windowed sum over 2 split + 1 cells along each axis
+        c = np.cumsum(np.pad(box, [(split + 1, split) if a == ax else (0, 0) for a in range(3)]), axis=ax)
+        n = box.shape[ax]
+        box = np.take(c, np.arange(2 * split + 1, 2 * split + 1 + n), axis=ax) - np.take(c, np.arange(n), axis=ax)
+    return _Grid(order, starts, dims, lo, cell, int(split), hcell, max(int(box.max()), 1))
 
 
 def _voxel_representatives(P: np.ndarray, voxel: float) -> np.ndarray:

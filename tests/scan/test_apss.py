@@ -156,3 +156,79 @@ def test_knn_finds_the_kd_tree_neighbours_also_for_queries_off_the_grid():
     dr, jr = cKDTree(S).query(Q, k=6)
     np.testing.assert_allclose(d, dr, rtol=1e-12)
     np.testing.assert_array_equal(order[j], jr)
+
+
+def _mls_f(cb, m, y):
+    from scan._apss_kernel import _fit_sphere
+
+    ok, uc, l0, l1, l2, uq, _ = _fit_sphere(y[0], y[1], y[2], cb, m, 1.0)
+    assert ok
+    return uc + l0 * y[0] + l1 * y[1] + l2 * y[2] + uq * (y @ y)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_curvature_is_the_weingarten_map_of_the_mls_function_by_finite_differences(seed):
+    """The kernel's exact derivatives (gradient pass, then the tangent block of the Hessian in
+    forward mode) against central differences of f(y) = s_u(y)(y), the sphere fitted at y
+    evaluated at y: H, K, k1, k2 agree to 1e-6 relative (FD truncation ~1e-8 at this step)."""
+    from scan import _apss_kernel as K
+
+    rng = np.random.default_rng(seed)
+    m = 400
+    xy = rng.uniform(-1.0, 1.0, (m, 2)) * 6.0
+    a, b, c = rng.uniform(-0.05, 0.05, 3)
+    z = a * xy[:, 0] ** 2 + b * xy[:, 0] * xy[:, 1] + c * xy[:, 1] ** 2 + rng.normal(0, 0.02, m)
+    p = np.column_stack([xy, z])
+    n = np.column_stack([-(2 * a * xy[:, 0] + b * xy[:, 1]), -(b * xy[:, 0] + 2 * c * xy[:, 1]), np.ones(m)])
+    n += rng.normal(0, 0.02, n.shape)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    h = rng.uniform(6.0, 9.0, m)  # the neighbours' own supports differ
+    cb = np.zeros((K.N_ROWS, m))
+    cb[K._PX], cb[K._PY], cb[K._PZ] = p.T
+    cb[K._NX], cb[K._NY], cb[K._NZ] = n.T
+    cb[K._PN] = np.einsum("ij,ij->i", p, n)
+    cb[K._PP] = np.einsum("ij,ij->i", p, p)
+    cb[K._IH2] = 1.0 / h**2
+    y = np.array([0.3, -0.2, 0.05])
+    out = K._curvature_at(y[0], y[1], y[2], cb, m, 1.0, np.empty((K.N_KERNEL, m)), np.empty((9, K.N_KERNEL)))
+    assert out[0]
+    e = 1e-3
+    E = np.eye(3) * e
+    g = np.array([(_mls_f(cb, m, y + E[i]) - _mls_f(cb, m, y - E[i])) / (2 * e) for i in range(3)])
+    f0 = _mls_f(cb, m, y)
+    Hf = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            Hf[i, j] = (_mls_f(cb, m, y + E[i] + E[j]) - _mls_f(cb, m, y + E[i] - E[j])
+                        - _mls_f(cb, m, y - E[i] + E[j]) + _mls_f(cb, m, y - E[i] - E[j])) / (4 * e * e)
+    assert abs(f0) < 1.0  # near the surface
+    nrm = g / np.linalg.norm(g)
+    T = np.linalg.svd(np.eye(3) - np.outer(nrm, nrm))[0][:, :2]  # tangent basis
+    W = T.T @ Hf @ T / np.linalg.norm(g)
+    k2, k1 = np.linalg.eigvalsh(W)
+    scale = max(abs(k1), abs(k2))
+    np.testing.assert_allclose(out[5:8], nrm, atol=1e-7)
+    np.testing.assert_allclose([out[1], out[3], out[4]], [(k1 + k2) / 2, k1, k2], rtol=0, atol=1e-6 * scale)
+    np.testing.assert_allclose(out[2], k1 * k2, rtol=0, atol=1e-6 * scale**2)
+    assert scale > 1e-3  # a curved patch: the check is not trivially 0 = 0
+
+
+@pytest.mark.parametrize("split", [1, 2, 3])
+def test_gather_buffer_holds_every_block_of_cells(split):
+    """The gather buffer (``capacity``) must hold every (2 split + 1)^3 block of cells, and the
+    cells must be small enough that every point within 1 + margin supports lies inside such
+    a block (the kernel does not bounds-check)."""
+    from scan import _apss_kernel as K
+    from scan.apss import _grid
+
+    rng = np.random.default_rng(split)
+    P = rng.normal(size=(3000, 3)) * [10.0, 10.0, 1.0]
+    h = rng.uniform(1.0, 2.0, 3000)
+    g = _grid(P, h, split)
+    assert g.reach == split
+    assert g.cell * split >= (1 + K.GATHER_MARGIN) * h.max() * (1 - 1e-12)
+    counts = np.diff(g.starts).reshape(tuple(g.dims))
+    k = split
+    brute = max(counts[max(i - k, 0):i + k + 1, max(j - k, 0):j + k + 1, max(m - k, 0):m + k + 1].sum()
+                for i in range(g.dims[0]) for j in range(g.dims[1]) for m in range(g.dims[2]))
+    assert g.capacity == brute
