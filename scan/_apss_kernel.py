@@ -168,41 +168,26 @@ def _moments(kb, cb, m, M):
     """M[c, k] = sum_j channel_c(j) kb[k, j] for the 4 kernel rows and the 9 channels
     (1, p, n, p.n, |p|^2), three channels per pass over the candidates (12 accumulators stay
     in registers; 4 + 3 loads per 12 multiply-adds)."""
-    for g in range(3):
+    for g in range(3):  # channels (1, px, py), (pz, nx, ny), (nz, p.n, |p|^2)
         a0 = a1 = a2 = a3 = b0 = b1 = b2 = b3 = c0 = c1 = c2 = c3 = 0.0
-        if g == 0:  # channels 1, px, py
-            for j in range(m):
-                k0, k1, k2, k3 = kb[0, j], kb[1, j], kb[2, j], kb[3, j]
-                v, w = cb[_PX, j], cb[_PY, j]
-                a0 += k0
-                a1 += k1
-                a2 += k2
-                a3 += k3
-                b0 += k0 * v
-                b1 += k1 * v
-                b2 += k2 * v
-                b3 += k3 * v
-                c0 += k0 * w
-                c1 += k1 * w
-                c2 += k2 * w
-                c3 += k3 * w
-        else:  # channels (pz, nx, ny), (nz, p.n, |p|^2)
-            r = 3 * g - 1
-            for j in range(m):
-                k0, k1, k2, k3 = kb[0, j], kb[1, j], kb[2, j], kb[3, j]
-                u, v, w = cb[r, j], cb[r + 1, j], cb[r + 2, j]
-                a0 += k0 * u
-                a1 += k1 * u
-                a2 += k2 * u
-                a3 += k3 * u
-                b0 += k0 * v
-                b1 += k1 * v
-                b2 += k2 * v
-                b3 += k3 * v
-                c0 += k0 * w
-                c1 += k1 * w
-                c2 += k2 * w
-                c3 += k3 * w
+        r = max(3 * g - 1, 0)
+        ones = g == 0  # loop-invariant: LLVM unswitches the loop on it
+        for j in range(m):
+            k0, k1, k2, k3 = kb[0, j], kb[1, j], kb[2, j], kb[3, j]
+            u = 1.0 if ones else cb[r, j]
+            v, w = cb[r + 1 - ones, j], cb[r + 2 - ones, j]
+            a0 += k0 * u
+            a1 += k1 * u
+            a2 += k2 * u
+            a3 += k3 * u
+            b0 += k0 * v
+            b1 += k1 * v
+            b2 += k2 * v
+            b3 += k3 * v
+            c0 += k0 * w
+            c1 += k1 * w
+            c2 += k2 * w
+            c3 += k3 * w
         c = 3 * g
         M[c, 0], M[c, 1], M[c, 2], M[c, 3] = a0, a1, a2, a3
         M[c + 1, 0], M[c + 1, 1], M[c + 1, 2], M[c + 1, 3] = b0, b1, b2, b3
