@@ -786,6 +786,17 @@ class _Surface:
         """Higher is better: closeness to (N+1) w when known, else the length."""
         return -abs(length - self.expected_length) if self.expected_length else length
 
+    def raw_score(self, length: float) -> float:
+        """:meth:`score` of a raw trace, which runs on trusted vertices only: those lie a
+        support or more inside the sheet's ends (:func:`scan.trust.trusted_mask`), so a
+        central crease traced end to end shows (N+1) w - 2 supports (long faces: transverse
+        creases' stretches of about (N+1) w ranked above it before, measured on N=5 l=70
+        w=10 scans: the central crease's 41-42 mm traces came 13th-15th of 16, after 59-60 mm
+        stretches of transverse creases; (N+1) w - 2 supports = 47 mm there)."""
+        if not self.expected_length:
+            return length
+        return -abs(length - max(self.expected_length - 2.0 * self.rho, MIN_SHORT_SUPPORTS * self.rho))
+
 
 def _up_of(S: _Surface, sign: int, p: np.ndarray) -> np.ndarray:
     """The bisector of the fold at p: mean normal of the surface within half a support (both
@@ -826,12 +837,12 @@ def _raw_traces(S: _Surface, sign: int, fraction: float) -> list:
         tr = _trace_from(C[j], C, W, tree, S.rho, S.max_steps)
         if tr is None or len(tr) < 3:
             continue
-        raw.append((S.score(float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())), tr))
+        raw.append((S.raw_score(float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())), tr))
     arc = _arc_trace(C, W, S.rho, S.expected_length, np.random.default_rng(0))
     if arc is not None:
-        raw.append((S.score(float(np.linalg.norm(np.diff(arc, axis=0), axis=1).sum())), arc))
+        raw.append((S.raw_score(float(np.linalg.norm(np.diff(arc, axis=0), axis=1).sum())), arc))
     for tr in _stitch([t for _, t in raw], S.rho):
-        raw.append((S.score(float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())), tr))
+        raw.append((S.raw_score(float(np.linalg.norm(np.diff(tr, axis=0), axis=1).sum())), tr))
     raw.sort(key=lambda x: -x[0])
     return raw
 
@@ -921,11 +932,39 @@ def _finish(S: _Surface, cand) -> CreaseTrace:
                        tuple(ends_mm), rho)
 
 
+def _crossings(tr: np.ndarray, others: list, rho: float) -> int:
+    """How many places along the trace ``tr`` other traces cross it: closest approach within
+    half a support at more than 45 degrees, places at least a support apart along ``tr``."""
+    from scipy.spatial import cKDTree
+
+    if len(tr) < 2:
+        return 0
+    tree = cKDTree(tr)
+    tan = np.gradient(tr, axis=0)
+    tan /= np.linalg.norm(tan, axis=1, keepdims=True) + 1e-300
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tr, axis=0), axis=1))])
+    at = []
+    for u in others:
+        if u is tr or len(u) < 2:
+            continue
+        d, j = tree.query(u)
+        k = int(np.argmin(d))
+        if d[k] > 0.5 * rho:
+            continue
+        du = _unit(u[min(k + 1, len(u) - 1)] - u[max(k - 1, 0)])
+        if abs(float(du @ tan[j[k]])) < math.cos(math.radians(45.0)):
+            at.append(s[j[k]])
+    if not at:
+        return 0
+    at = np.sort(at)
+    return 1 + int((np.diff(at) > rho).sum())
+
+
 def _attempt(S: _Surface, fraction: float, validate):
     """(CreaseTrace, validated) with the ridge candidates above ``fraction`` of the peak:
     the best refined candidate, or with ``validate`` the first that passes it (then up to
     ``MAX_EXTRA_REFINED`` more raw traces are refined)."""
-    cands, pending, failures = [], [], []
+    cands, pending, failures, every = [], [], [], []
     for sign in (1, -1):
         raw = _raw_traces(S, sign, fraction)
         for _, tr in raw[:N_REFINED]:
@@ -933,6 +972,7 @@ def _attempt(S: _Surface, fraction: float, validate):
             if c is not None:
                 cands.append(c)
         pending.extend((score, tr, sign) for score, tr in raw[N_REFINED:])
+        every.extend(tr for _, tr in raw)
     cands.sort(key=lambda c: -c[0])
     if not cands:
         if failures:
@@ -947,8 +987,10 @@ def _attempt(S: _Surface, fraction: float, validate):
         ct = _finish(S, c)
         if ct and validate(ct):
             return ct, True
-    # none of the first candidates is the central crease: refine the other raw traces
-    pending.sort(key=lambda p: -p[0])
+    # none of the first candidates is the central crease: refine the other raw traces, those
+    # that cross the most other ridges first (the central crease crosses the N transverse
+    # creases; a stretch of a transverse crease crosses the central one only)
+    pending.sort(key=lambda p: (-_crossings(p[1], every, S.rho), -p[0]))
     for _, tr, sign in pending[:MAX_EXTRA_REFINED]:
         c = _refine_trace(S, tr, sign, failures)
         if c is not None:

@@ -101,28 +101,88 @@ def test_short_crease_is_accepted_when_the_pattern_says_so():
     assert not tr and "only" in tr.message
 
 
+def _analyse_long(tmp_path, capsys, seed):
+    """analyze-scan (with the pattern) on the idealised N=5 l=70 w=10 scan of ``seed``:
+    (exit code, JSON result or None, the scan)."""
+    import json
+
+    import trimesh
+
+    from scan.cli import main
+
+    A = accordion_scan(N=5, w=10.0, l=70.0, spacing=0.6, rng=np.random.default_rng(seed))
+    path = tmp_path / "long.ply"
+    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
+    code = main([str(path), "--N", "5", "--w-mm", "10", "--l-mm", "70", "--json", "--quiet"])
+    out = capsys.readouterr().out
+    return code, (json.loads(out) if code == 0 else None), A
+
+
+def _assert_on_the_crease(d, A):
+    assert abs(d["R_mm"] / A.R - 1) < 0.02
+    dist = cKDTree(A.crease).query(np.asarray(d["crease_points"]))[0]
+    assert np.median(dist) < 0.1 and dist.max() < 0.5
+
+
 @pytest.mark.parametrize("fractions, found", [(None, True), ((0.5,), False)])
 def test_long_faces_central_crease_below_the_transverse_folds(monkeypatch, tmp_path, capsys, fractions, found):
     """l = 7 w: the transverse folds are sharper than the central crease (|H| 99.5th percentile
     0.39 against 0.165 /mm on it), which then has no ridge candidates at half the peak; with
     the pattern known, lower candidate thresholds are tried until a crease crosses the
     junctions (scan.cli's validate).  Before (fractions = (0.5,)) the scan was refused."""
-    import json
-
-    import trimesh
-
     import scan.crease as sc
-    from scan.cli import main
 
     if fractions is not None:
         monkeypatch.setattr(sc, "CANDIDATE_FRACTIONS", fractions)
-    A = accordion_scan(N=5, w=10.0, l=70.0, spacing=0.6, rng=np.random.default_rng(1))
-    path = tmp_path / "long.ply"
-    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
-    code = main([str(path), "--N", "5", "--w-mm", "10", "--l-mm", "70", "--json", "--quiet"])
-    out = capsys.readouterr().out
+    code, d, A = _analyse_long(tmp_path, capsys, 1)
     assert (code == 0) == found
     if found:
-        d = json.loads(out)
         assert abs(d["R_mm"] / A.R - 1) < 0.02
         assert d["regime_evidence"]["n_junction_folds"] >= 0.5 * A.N
+
+
+@pytest.mark.parametrize("old_ranking", [False, True])
+def test_long_faces_raw_traces_ranked_by_the_trusted_length(monkeypatch, tmp_path, capsys, old_ranking):
+    """A raw trace runs on trusted vertices, a support or more inside the sheet's ends, so the
+    central crease shows (N+1) w - 2 supports of it (here 42 of 60 mm).  Ranked against
+    (N+1) w, 59-60 mm stretches of the 140 mm transverse creases came first and the central
+    crease 13th of 16, beyond the traces refined: the scan was refused.  (The extra traces'
+    order by crossings, which also finds it, is switched off here.)"""
+    import scan.crease as sc
+
+    monkeypatch.setattr(sc, "_crossings", lambda tr, others, rho: 0)
+    if old_ranking:
+        monkeypatch.setattr(sc._Surface, "raw_score", sc._Surface.score)
+    code, d, A = _analyse_long(tmp_path, capsys, 401)
+    assert (code == 0) == (not old_ranking)
+    if not old_ranking:
+        _assert_on_the_crease(d, A)
+
+
+def test_crossings_counts_distinct_places_where_other_traces_cross():
+    from scan.crease import _crossings
+
+    line = np.column_stack([np.linspace(0, 60, 121), np.zeros(121), np.zeros(121)])
+    across = [np.column_stack([np.full(41, x), np.linspace(-20, 20, 41), np.zeros(41)]) for x in (10, 30, 50)]
+    parallel = line + [0.0, 1.0, 0.0]  # a duplicate of the same ridge: does not cross
+    far = across[0] + [0.0, 0.0, 10.0]  # passes beyond half a support
+    assert _crossings(line, [line, parallel, far, *across], rho=6.0) == 3
+    near = across[1] + [3.0, 0.0, 0.0]  # 3 mm from the crossing at 30: the same place
+    assert _crossings(line, [across[1], near], rho=6.0) == 1
+    assert _crossings(across[0], [line, parallel], rho=6.0) == 1  # a transverse crease: one crossing
+
+
+@pytest.mark.parametrize("by_crossings", [True, False])
+def test_long_faces_extra_traces_refined_by_crossings_first(monkeypatch, tmp_path, capsys, by_crossings):
+    """When no first candidate validates, the other raw traces are refined in order of how
+    many ridges cross them: on this N=5 l=70 scan the central crease is broken by a hole
+    into 31 mm traces that rank below 40-46 mm stretches of transverse creases by length,
+    beyond the refinement budget (refused before)."""
+    import scan.crease as sc
+
+    if not by_crossings:
+        monkeypatch.setattr(sc, "_crossings", lambda tr, others, rho: 0)
+    code, d, A = _analyse_long(tmp_path, capsys, 404)
+    assert (code == 0) == by_crossings
+    if by_crossings:
+        _assert_on_the_crease(d, A)
