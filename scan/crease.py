@@ -68,6 +68,12 @@ ACROSS_WIDTH = 0.5
 #: support long has turned onto another crease (the central crease turns by w / R per
 #: vertex, a few degrees to a few tens).
 MAX_TRACE_TURN_DEG = 45.0
+#: The finished crease (smoothed, continued to the ends) may turn by at most this between
+#: successive one-support chords.  Measured 2026-12-12 on the creases accepted from scans of
+#: simulated states and idealised long-faced accordions: 2-20 deg (the simulated end faces
+#: turn by ~25 deg at the last junction, spread over a support); a crease whose head hooked
+#: onto the end face of a simulated N=9 l=100 state (points 7.5 mm off, R 7.8% off): 37 deg.
+MAX_FINISHED_TURN_DEG = 30.0
 #: Cross-sections whose flank fits are worse than this multiple of the median are dropped.
 MAX_SECTION_RMS = 2.0
 #: Apex of each cross-section from the points within this many point spacings of it (a
@@ -919,6 +925,11 @@ def _finish(S: _Surface, cand) -> CreaseTrace:
     pts = _robust_lateral(pts, LATERAL_SUPPORTS * rho)
     head, tail, ends_mm = _to_ends(S.P, S.tree, pts, rho, S.spacing, S.step_dense)
     pts = np.vstack([head, pts, tail])
+    turn = _max_turn_deg(pts, rho)
+    if turn > MAX_FINISHED_TURN_DEG:
+        return CreaseTrace(False, f"the crease found turns by {turn:.0f} deg within one support (more than "
+                                  f"{MAX_FINISHED_TURN_DEG:g}): it strays onto another ridge", trace=tr,
+                           fold_deg=fold, sign=sign)
     warnings = []
     if max(ends_mm) > rho:
         warnings.append(f"the crease was continued straight to the surface's ends by {ends_mm[0]:.1f} and "

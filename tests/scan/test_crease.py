@@ -186,3 +186,27 @@ def test_long_faces_extra_traces_refined_by_crossings_first(monkeypatch, tmp_pat
     assert (code == 0) == by_crossings
     if by_crossings:
         _assert_on_the_crease(d, A)
+
+
+def test_finished_turn_limit_passes_an_accordion_and_catches_a_hooked_end():
+    """The central crease turns by w / R at each junction (10 deg for w = 14.3 at R = 82 mm)
+    and a simulated end face by up to ~25 deg at the last junction; a head that hooked
+    onto another ridge (measured on a simulated state: 37 deg over one support) is refused."""
+    from scan.crease import MAX_FINISHED_TURN_DEG, _max_turn_deg
+
+    R, w, n = 82.0, 14.3, 10
+    ang = np.arange(n + 1) * w / R
+    ang[-1] = ang[-2] + np.radians(25.0)  # the end face turned
+    V = np.column_stack([np.cumsum(np.r_[0.0, w * np.cos(ang[:-1])]), np.cumsum(np.r_[0.0, w * np.sin(ang[:-1])]),
+                         np.zeros(n + 1)])
+    from accordion.polyline import densify
+
+    crease = densify(V, 40)
+    rho = 6.1  # the support of those scans, mm
+    assert _max_turn_deg(crease, rho) < MAX_FINISHED_TURN_DEG
+    t = crease[1] - crease[0]
+    t /= np.linalg.norm(t)
+    side = np.array([-t[1], t[0], 0.0])
+    hook = crease[0] - 3.0 * t + 7.5 * side  # the first points up to 7.5 mm off to the side
+    hooked = np.vstack([hook + (crease[0] - hook) * np.linspace(0, 1, 12)[:-1, None], crease])
+    assert _max_turn_deg(hooked, rho) > MAX_FINISHED_TURN_DEG
