@@ -118,6 +118,18 @@ def _project(x0, x1, x2, uc, ul0, ul1, ul2, uq, hmax):
     return True, x0 - dist * ul0, x1 - dist * ul1, x2 - dist * ul2
 
 
+@nb.njit(inline="always", cache=True, fastmath=True)
+def _offset(y0, y1, y2, cb, j):
+    """d = y - p_j, 1/h_j^2, u = |d|^2 / h_j^2 and t = max(1 - u, 0) for candidate j (a scalar
+    step inlined into the loops over candidates, which LLVM still vectorises)."""
+    d0 = y0 - cb[_PX, j]
+    d1 = y1 - cb[_PY, j]
+    d2 = y2 - cb[_PZ, j]
+    ih2 = cb[_IH2, j]
+    u = (d0 * d0 + d1 * d1 + d2 * d2) * ih2
+    return d0, d1, d2, ih2, u, max(1.0 - u, 0.0)
+
+
 @nb.njit(cache=True, fastmath=True)
 def _gradient_rows(y0, y1, y2, cb, m, kb):
     """w and grad w at y for every candidate -> kb rows 0-3; returns the number of candidates
@@ -125,13 +137,8 @@ def _gradient_rows(y0, y1, y2, cb, m, kb):
     grad w = a d with a = -8 (1 - u)^3 / h^2."""
     nnb = 0
     for j in range(m):
-        d0 = y0 - cb[_PX, j]
-        d1 = y1 - cb[_PY, j]
-        d2 = y2 - cb[_PZ, j]
-        ih2 = cb[_IH2, j]
-        u = (d0 * d0 + d1 * d1 + d2 * d2) * ih2
+        d0, d1, d2, ih2, u, t = _offset(y0, y1, y2, cb, j)
         nnb += u < 1.0
-        t = max(1.0 - u, 0.0)
         t2 = t * t
         a = -8.0 * t2 * t * ih2
         kb[0, j] = t2 * t2
@@ -146,12 +153,7 @@ def _tangent_hessian_rows(y0, y1, y2, e0, e1, e2, f0, f1, f2, cb, m, kb):
     """The Hessian of w, a I + b d d^T with b = 48 (1 - u)^2 / h^4, in the tangent frame (e, f):
     kb rows a, b (d.e)^2, b (d.e)(d.f), b (d.f)^2."""
     for j in range(m):
-        d0 = y0 - cb[_PX, j]
-        d1 = y1 - cb[_PY, j]
-        d2 = y2 - cb[_PZ, j]
-        ih2 = cb[_IH2, j]
-        u = (d0 * d0 + d1 * d1 + d2 * d2) * ih2
-        t = max(1.0 - u, 0.0)
+        d0, d1, d2, ih2, _, t = _offset(y0, y1, y2, cb, j)
         t2 = t * t
         b = 48.0 * t2 * ih2 * ih2
         de = d0 * e0 + d1 * e1 + d2 * e2
