@@ -350,6 +350,17 @@ def _curvature_at(y0, y1, y2, cb, m, beta, kb, M):
 _TX, _TY, _TZ, _TNX, _TNY, _TNZ, _TH, _TIH2 = range(8)
 
 
+def point_table(P, N, h, order):
+    """The point table of :func:`apss_all`: points ``P`` (n, 3), unit normals ``N`` (n, 3) and
+    supports ``h`` (n,) in the cell order ``order``, one row per quantity -> (8, n)."""
+    PT = np.empty((8, len(order)))
+    PT[_TX:_TZ + 1] = P[order].T
+    PT[_TNX:_TNZ + 1] = N[order].T
+    PT[_TH] = h[order]
+    PT[_TIH2] = 1.0 / (PT[_TH] * PT[_TH])
+    return PT
+
+
 @nb.njit(cache=True, fastmath=True)
 def _test_range(PT, s, e, gx, gy, gz, margin, fb):
     """fb[t] = whether point s + t lies within its support + margin of g (vectorised)."""
@@ -412,8 +423,9 @@ def _gather(gx, gy, gz, x0, PT, starts, dims, lo, cell, reach, hcell, margin, cb
 
 
 @nb.njit(parallel=True, cache=True)
-def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, reach, hcell, q, cap, tol, max_iter, beta, min_nb):
-    """APSS at the query points q (indices into the cell-sorted arrays)."""
+def apss_all(PT, Rs, starts, dims, lo, cell, reach, hcell, q, cap, tol, max_iter, beta, min_nb):
+    """APSS at the query points q (indices into the cell-sorted point table ``PT``: rows x, y,
+    z, normal (3), support h, 1/h^2, as :func:`point_table` builds it)."""
     nq = len(q)
     outH = np.full(nq, np.nan)
     outK = np.full(nq, np.nan)
@@ -425,15 +437,7 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, reach, hcell, q, cap, tol, 
     outoff = np.full(nq, np.nan)
     outit = np.zeros(nq, dtype=np.int64)
     nchunk = max(1, min(nq, 256))
-    hmax = 0.0
-    for i in range(len(Hs)):
-        hmax = max(hmax, Hs[i])
-    PT = np.empty((8, len(Hs)))
-    for i in nb.prange(len(Hs)):
-        PT[_TX, i], PT[_TY, i], PT[_TZ, i] = Ps[i, 0], Ps[i, 1], Ps[i, 2]
-        PT[_TNX, i], PT[_TNY, i], PT[_TNZ, i] = Ns[i, 0], Ns[i, 1], Ns[i, 2]
-        PT[_TH, i] = Hs[i]
-        PT[_TIH2, i] = 1.0 / (Hs[i] * Hs[i])
+    hmax = PT[_TH].max()
     cellmax = 0
     for c in range(len(starts) - 1):
         cellmax = max(cellmax, starts[c + 1] - starts[c])
@@ -446,8 +450,8 @@ def apss_all(Ps, Ns, Hs, Rs, starts, dims, lo, cell, reach, hcell, q, cap, tol, 
         x0 = np.empty(3)
         for qi in range(c * nq // nchunk, (c + 1) * nq // nchunk):
             v = q[qi]
-            x0[0], x0[1], x0[2] = Ps[v, 0], Ps[v, 1], Ps[v, 2]
-            hv = Hs[v]
+            x0[0], x0[1], x0[2] = PT[_TX, v], PT[_TY, v], PT[_TZ, v]
+            hv = PT[_TH, v]
             margin = GATHER_MARGIN * hv
             m = _gather(x0[0], x0[1], x0[2], x0, PT, starts, dims, lo, cell, reach, hcell, margin, cb, ib, fb)
             g0 = g1 = g2 = 0.0  # gather centre, local coords

@@ -271,12 +271,12 @@ def apss_curvature(
     where_idx = np.flatnonzero(evaluate).astype(np.int64)
 
     grid = _grid(P, h, 2 if np.median(h) > FINE_CELLS_ABOVE * np.median(r) else 1)
-    Ps, Ns, Hs = P[grid.order], Nn[grid.order], h[grid.order]
     inv = np.empty(n, dtype=np.int64)
     inv[grid.order] = np.arange(n)
     q = np.sort(inv[where_idx])  # query in cell order for locality
     out = _k.apss_all(
-        Ps, Ns, Hs, r[grid.order], grid.starts, grid.dims, grid.lo, grid.cell, grid.reach, grid.hcell, q,
+        _k.point_table(P, Nn, h, grid.order), r[grid.order], grid.starts, grid.dims, grid.lo, grid.cell,
+        grid.reach, grid.hcell, q,
         grid.capacity, float(tol), int(max_iterations), float(beta), MIN_NEIGHBOURS,
     )
     Hq, Kq, k1q, k2q, nq, yq, nnb, off, iters = out
