@@ -43,7 +43,7 @@ from functools import partial
 import numpy as np
 
 from accordion.plane import fit_plane
-from accordion.polyline import resample
+from accordion.polyline import arc_length, resample
 
 __all__ = ["CreaseTrace", "extract_crease"]
 
@@ -953,7 +953,7 @@ def _crossings(tr: np.ndarray, others: list, rho: float) -> int:
     tree = cKDTree(tr)
     tan = np.gradient(tr, axis=0)
     tan /= np.linalg.norm(tan, axis=1, keepdims=True) + 1e-300
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tr, axis=0), axis=1))])
+    s = arc_length(tr)
     at = []
     for u in others:
         if u is tr or len(u) < 2:
