@@ -44,12 +44,13 @@ STATES = [  # (N, l, w, Psi0)
 ]
 
 
-def row_of(code, r, dt):
+def row_of(code, r, dt, R_true):
     row = {"exit": code, "seconds": round(dt, 2)}
     if code != 0:
         row["error"] = r.get("error")
         return row
     ev = r["regime_evidence"]
+    row["R_rel"] = r["R_mm"] / R_true - 1  # an analysed scan's R must be right too
     row.update(regime=r["regime"], contrast=ev["twist_contrast"], contrast_ci95=ev["twist_contrast_ci95"],
                edge=ev["edge_out_of_plane"], n_tips=ev["n_tips"], folds=ev["n_junction_folds"],
                regime_seconds=round(ev["elapsed_s"], 3))
@@ -87,7 +88,7 @@ def main_(argv=None):
             for seed in seeds:
                 A = scan_of_state(sim.vertices, sim.faces, sim.rest_vertices, sim.crease, N, w, l,
                                   spacing=0.6, noise=0.1, rng=np.random.default_rng(seed))
-                st["rows"].append({"seed": seed, **row_of(*analyse(A.vertices, A.faces, N, w, l, tmp))})
+                st["rows"].append({"seed": seed, **row_of(*analyse(A.vertices, A.faces, N, w, l, tmp), A.R)})
                 print(f"state {N} {l} {w} {psi} seed {seed}: {st['rows'][-1]}", file=sys.stderr, flush=True)
             res["states"].append(st)
         for pleat in (0.09, 0.2):
@@ -95,13 +96,13 @@ def main_(argv=None):
                   "expected_regime": "I", "rows": []}
             for seed in seeds:
                 A = accordion_scan(pleat=pleat, rng=np.random.default_rng(seed))
-                it["rows"].append({"seed": seed, **row_of(*analyse(A.vertices, A.faces, 9, 10.0, 30.0, tmp))})
+                it["rows"].append({"seed": seed, **row_of(*analyse(A.vertices, A.faces, 9, 10.0, 30.0, tmp), A.R)})
                 print(f"{it['case']} seed {seed}: {it['rows'][-1]}", file=sys.stderr, flush=True)
             res["ideal"].append(it)
         it = {"case": "idealised, buckled free edges", "exact_contrast": None, "expected_regime": "III", "rows": []}
         for seed in seeds:
             B = buckle_free_edges(accordion_scan(pose=False, rng=np.random.default_rng(seed)))
-            it["rows"].append({"seed": seed, **row_of(*analyse(B.vertices, B.faces, 9, 10.0, 30.0, tmp))})
+            it["rows"].append({"seed": seed, **row_of(*analyse(B.vertices, B.faces, 9, 10.0, 30.0, tmp), B.R)})
             print(f"{it['case']} seed {seed}: {it['rows'][-1]}", file=sys.stderr, flush=True)
         res["ideal"].append(it)
     OUT.mkdir(exist_ok=True)
@@ -125,8 +126,9 @@ def main_(argv=None):
         edges = [e for r in ok for e in r["edge"] if e is not None]
         errs = sorted({_reason(r.get("error") or "") for r in rows if r["exit"] != 0})
         cstr = f"{np.median(cs):.3g} ({min(cs):.3g}-{max(cs):.3g})" if cs else "-"
+        rerr = max((abs(r["R_rel"]) for r in ok), default=None)
         return (f"| {name} | {regime}, {fmt(contrast)} | {len(ok)}/{len(rows)} | {same}/{len(ok)} | {und} | {cstr} "
-                f"| {fmt(max(edges) if edges else None, 2)} | "
+                f"| {fmt(max(edges) if edges else None, 2)} | {'-' if rerr is None else f'{100 * rerr:.2f}%'} | "
                 f"{fmt(float(np.median([r['regime_seconds'] for r in ok])) if ok else None, 2)} | "
                 f"{'; '.join(e for e in errs if e) or '-'} |")
 

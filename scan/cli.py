@@ -58,6 +58,9 @@ MAX_TURN_DEG = 60.0
 #: ends could move R by more than this (estimated with this safety factor).
 MAX_COVERAGE_BIAS = 0.015
 COVERAGE_SAFETY = 1.5
+#: ... and when either end face (junction to sheet end) is traced over less than this
+#: fraction of w: half, so that no more of it is extrapolated than was measured.
+MIN_END_FACE_TRACED = 0.5
 #: The central crease shows a transverse fold at this fraction of its N junctions at least.
 MIN_JUNCTION_FRACTION = 0.5
 
@@ -96,7 +99,7 @@ def _check_arc(d: dict, crease, w_mm) -> None:
         )
 
 
-def _check_coverage(crease, L, R, towards, corr):
+def _check_coverage(crease, L, w, junctions, R, towards, corr):
     """Refuse a crease traced only in part when its missing ends would move R (exit 3).
 
     The paper's R is the best arc to the whole crease, and simulated and real creases
@@ -104,8 +107,17 @@ def _check_coverage(crease, L, R, towards, corr):
     by 0.3-2.3%, 14% by up to 10% (``docs/scan_accuracy.md``).  How much depends on the
     sheet, so it is measured on the crease found: R again with another 2% trimmed from
     each end gives dR per unit of missing length; with ``COVERAGE_SAFETY`` times that
-    over the length missing the bias must stay below ``MAX_COVERAGE_BIAS``.  Returns a
-    warning (or None) when R is kept while more than 2% is missing."""
+    over the length missing the bias must stay below ``MAX_COVERAGE_BIAS``.
+
+    That estimate holds only where the trimmed ends curve like the missing ones.  The end
+    faces (from the first and last junctions, ``junctions``: their arc lengths along the
+    crease, mm, :func:`scan.regime.measure_regime`) are not like the faces between
+    junctions: their free ends let them curve more (simulated N = 9, l = 100 mm: the
+    crease traced from the first junction to 2 mm past the last, 81% of (N+1) w, R 7.5%
+    high while the trimmed crease moved R by 0.012% per %).  So each end face must be
+    traced over at least as much of it as is missing (``MIN_END_FACE_TRACED`` of w), else
+    the crease is refused.  Returns a warning (or None) when R is kept while more than 2%
+    is missing."""
     from accordion.measure import measure_crease
     from accordion.polyline import even_sampling
 
@@ -115,6 +127,15 @@ def _check_coverage(crease, L, R, towards, corr):
     missing = 1.0 - length / L
     if missing <= 0.02 or not np.isfinite(R):
         return None
+    sj = np.asarray(junctions, float)
+    for name, traced in (("first", sj[0]), ("last", length - sj[-1])):
+        if traced < MIN_END_FACE_TRACED * w:
+            raise AnalysisError(
+                f"the crease found covers {length:.1f} mm of (N+1) w = {L:.1f} mm ({100 * length / L:.0f}%) and "
+                f"runs only {max(traced, 0.0):.1f} mm past the {name} junction, into an end face w = {w:g} mm "
+                "long: how the end face curves is not measured, and it can move R by several %; if --N and "
+                "--w-mm are right, try a smaller --filter-scale"
+            )
     s = np.concatenate([[0.0], np.cumsum(seg)])
     cut = 0.02 * L
     keep = (s >= cut) & (s <= length - cut)
@@ -266,10 +287,6 @@ def _handler(args, out) -> dict:
         warnings.extend(m.warnings)
         d = m.to_dict("mm")
         _check_arc(d, crease, args.w_mm)
-        if L is not None:
-            note = _check_coverage(crease, L, m.R, -crease.up, crease.scale_mm)
-            if note:
-                warnings.append(note)
         d["n_crease_vertices"] = d.pop("n_vertices")
         result.update(d)
         result["plane_normal"] = m.plane.normal
@@ -279,10 +296,13 @@ def _handler(args, out) -> dict:
         result["crease_fit_rms_mm"] = crease.rms_mm
         if math.isfinite(m.R) and m.fit.arc_angle_deg < 1.0:
             warnings.append("nearly straight: quote curvature_per_mm and its interval, not R")
-        if args.N is not None and args.w_mm is not None:
+        if L is not None:
             ev = next((e for pts, e in measured if pts is crease.points), None)
             if ev is None:
                 ev = measure_regime(scan.vertices, crease.points, args.N, args.w_mm)
+            note = _check_coverage(crease, L, args.w_mm, ev["junction_s_mm"], m.R, -crease.up, crease.scale_mm)
+            if note:
+                warnings.append(note)
             _check_junctions(ev, args.N)
             result["regime"] = ev["regime"]
             result["regime_evidence"] = ev

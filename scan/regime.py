@@ -409,7 +409,9 @@ def measure_regime(vertices: np.ndarray, crease: np.ndarray, N: int, w: float,
     ``n_tips`` per flank, ``twist_contrast``, ``twist`` (``r_mm``, ``phi_rad`` per flank),
     ``twist_contrast_ci95``, the thresholds, ``n_junction_folds`` (junctions where a
     transverse crease's fold was found, :func:`_junctions`; a ridge that is not the
-    central crease has few) and ``elapsed_s`` (wall time of this measurement).
+    central crease has few), ``junction_s_mm`` (the N junctions' arc lengths along
+    ``crease`` from its first point, mm; may lie beyond its ends when it does not reach
+    them) and ``elapsed_s`` (wall time of this measurement).
     """
     t0 = time.perf_counter()
     P = np.asarray(vertices, float)
@@ -492,4 +494,4 @@ def measure_regime(vertices: np.ndarray, crease: np.ndarray, N: int, w: float,
             "twist_contrast": contrast, "twist_contrast_ci95": ci,
             "twist": {k: {"r_mm": v[0], "phi_rad": v[1]} for k, v in profiles.items()},
             "buckling_tol": BUCKLING_TOL, "facet_contrast": FACET_CONTRAST, "n_junction_folds": n_folded,
-            "elapsed_s": time.perf_counter() - t0}
+            "junction_s_mm": [float(x) for x in s_j], "elapsed_s": time.perf_counter() - t0}

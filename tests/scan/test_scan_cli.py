@@ -113,3 +113,50 @@ def test_point_cloud_accordion(tmp_path, capsys):
     d = json.loads(stdout)
     assert abs(d["R_mm"] / A.R - 1) < 0.02
     assert cKDTree(A.crease).query(np.array(d["crease_points"]))[0].max() < 0.3
+
+
+def _accordion_polyline(N, w, turn_deg, end_turn_deg, per_face=30):
+    """Central crease of N + 1 straight faces of length w (mm) in a plane, turning by
+    turn_deg at the inner junctions and by end_turn_deg at the first and last, as a
+    sheet whose free end faces bend more; returns (dense points, junction arc lengths)."""
+    turns = np.radians([end_turn_deg] + [turn_deg] * (N - 2) + [end_turn_deg])
+    heading = np.concatenate([[0.0], np.cumsum(turns)])
+    corners = np.vstack([[0.0, 0.0], np.cumsum(w * np.c_[np.cos(heading), np.sin(heading)], axis=0)])
+    t = np.linspace(0.0, 1.0, per_face, endpoint=False)
+    pts = np.vstack([a + t[:, None] * (b - a) for a, b in zip(corners[:-1], corners[1:], strict=True)] + [corners[-1:]])
+    return np.c_[pts, np.zeros(len(pts))], w * np.arange(1, N + 1)
+
+
+@pytest.mark.parametrize("end_turn", [9.0, 12.0])
+def test_coverage_refuses_a_crease_missing_an_end_face(end_turn, monkeypatch):
+    """A crease traced from the first junction to 2 mm past the last (81% of (N+1) w, as
+    analyze-scan traced a scan of the simulated N = 9, l = 100 mm state): the inner faces
+    turn evenly (3 deg), so trimming the trace's ends does not move its R and the
+    trimming estimate alone kept an R that is 9.7% / 14.5% off the whole crease's (end
+    faces turning by 9 / 12 deg); the end-face rule refuses it.  55% of each end face
+    traced: past the end-face rule, and the trim estimate then sees the end faces bend
+    (R 5.4% / 7.9% off: refused by it)."""
+    from types import SimpleNamespace
+
+    from accordion.measure import measure_crease
+    from scan import cli
+
+    N, w = 9, 14.3
+    L = (N + 1) * w
+    pts, sj = _accordion_polyline(N, w, 3.0, end_turn)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    R_true = measure_crease(pts, N=None, w=None).R
+    part = pts[(s >= sj[0]) & (s <= sj[-1] + 2.0)]
+    R_part = measure_crease(part, N=None, w=None).R
+    assert abs(R_part / R_true - 1) > 0.04  # the partial crease's R is wrong ...
+    monkeypatch.setattr(cli, "MIN_END_FACE_TRACED", 0.0)
+    note = cli._check_coverage(SimpleNamespace(points=part), L, w, sj - sj[0], R_part, None, None)
+    assert note is not None and "covers 81%" in note  # ... and the trim estimate alone kept it
+    monkeypatch.undo()
+    with pytest.raises(cli.AnalysisError, match="0.0 mm past the first junction"):
+        cli._check_coverage(SimpleNamespace(points=part), L, w, sj - sj[0], R_part, None, None)
+    half = pts[(s >= 0.45 * w) & (s <= L - 0.45 * w)]  # 55% of each end face traced
+    R_half = measure_crease(half, N=None, w=None).R
+    assert abs(R_half / R_true - 1) > 0.04
+    with pytest.raises(cli.AnalysisError, match="R moves by"):  # the trim estimate, not the end-face rule
+        cli._check_coverage(SimpleNamespace(points=half), L, w, sj - 0.45 * w, R_half, None, None)
