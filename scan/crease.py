@@ -74,6 +74,11 @@ MAX_TRACE_TURN_DEG = 45.0
 #: turn by ~25 deg at the last junction, spread over a support); a crease whose head hooked
 #: onto the end face of a simulated N=9 l=100 state (points 7.5 mm off, R 7.8% off): 37 deg.
 MAX_FINISHED_TURN_DEG = 30.0
+#: ... and by at most this between chords one chord apart (a turn over two supports, which
+#: a corner in mid-chord cannot split): the true crease of a simulated N=9 l=100 state 30
+#: deg at its end faces (scans: 28-31), a head that followed a facet ridge of the end face
+#: (its chord turns 22-25 deg each) 50 deg.
+MAX_FINISHED_TURN2_DEG = 40.0
 #: Cross-sections whose flank fits are worse than this multiple of the median are dropped.
 MAX_SECTION_RMS = 2.0
 #: Apex of each cross-section from the points within this many point spacings of it (a
@@ -117,6 +122,9 @@ END_FIT_SUPPORTS = 0.75
 #: A crease whose points lie (median) further than this fraction of the trace scale from a
 #: local quadratic through their neighbours is noise, not a crease.
 MAX_ROUGHNESS = 0.05
+#: A refined crease's end points further than this (in supports) off the line of the crease
+#: behind them are dropped before the continuation (:func:`_trim_ends`).
+END_OFF_LINE = 0.25
 
 
 @dataclass(frozen=True)
@@ -222,8 +230,11 @@ def _trace_from(seed, C, W, tree, rho, max_steps):
     return out
 
 
-def _max_turn_deg(pts, step):
-    """Largest angle between successive chords of a polyline resampled every ``step``."""
+def _max_turn_deg(pts, step, skip: int = 0):
+    """Largest angle between chords of a polyline resampled every ``step``: successive
+    chords, or with ``skip`` that many chords between the two compared (a corner in the
+    middle of a chord is split between its two neighbours' turns; with ``skip = 1`` it is
+    seen whole)."""
     length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
     n = int(length / step) + 1
     if n < 3:
@@ -231,7 +242,9 @@ def _max_turn_deg(pts, step):
     q = resample(pts, n)
     d = np.diff(q, axis=0)
     d /= np.linalg.norm(d, axis=1)[:, None] + 1e-300
-    c = np.clip(np.sum(d[1:] * d[:-1], axis=1), -1.0, 1.0)
+    if len(d) < 2 + skip:
+        return 0.0
+    c = np.clip(np.sum(d[1 + skip:] * d[: len(d) - 1 - skip], axis=1), -1.0, 1.0)
     return float(np.degrees(np.arccos(c)).max())
 
 
@@ -612,20 +625,75 @@ def _despike(pts, spacing, passes=2):
     return pts
 
 
+def _resample_step(pts, step):
+    """An ordered polyline resampled at about ``step`` (mm) in arc length, ends kept."""
+    length = float(arc_length(pts)[-1])
+    return resample(pts, max(2, int(math.ceil(length / step)) + 1))
+
+
+def _trim_ends(pts, rho):
+    """Drop the end points of a refined crease that lie off the line of the crease behind
+    them (more than ``END_OFF_LINE`` supports).
+
+    A cross-section through a junction can place its apex on the transverse crease, mm
+    off the central one (simulated N = 9, l = 100 mm: the last two kept points 5-7 mm off,
+    the continuation then setting out along the transverse crease).  The reference is the
+    line fitted to the points between a half and two supports from the end: the crease is
+    straight within a face."""
+    for _ in range(2):
+        if len(pts) < 8:
+            return pts
+        s = arc_length(pts)
+        keep = np.ones(len(pts), bool)
+        for u in (s, s[-1] - s):
+            ref = (u >= 0.5 * rho) & (u <= 2.0 * rho)
+            if ref.sum() < 4:
+                continue
+            c = pts[ref].mean(axis=0)
+            t = np.linalg.svd(pts[ref] - c, full_matrices=False)[2][0]
+            head = np.flatnonzero(u < 0.5 * rho)
+            v = pts[head] - c
+            off = np.linalg.norm(v - np.outer(v @ t, t), axis=1)
+            bad = head[off > END_OFF_LINE * rho]
+            if bad.size:
+                keep[u <= u[bad].max()] = False
+        if keep.all():
+            return pts
+        pts = pts[keep]
+    return pts
+
+
 def _extend(P_all, tree_all, pts, up_of, rho, spacing, max_steps, step):
-    """Continue a refined crease past its ends (boundaries, holes) with cross-sections of
-    the raw vertices only; returns the points added before the first and after the last."""
+    """Continue a refined crease past its ends (boundaries, holes, junctions) with
+    cross-sections of the raw vertices only; returns the points added before the first
+    and after the last.
+
+    From each end, cross-sections are tried every ``step`` along the current direction
+    (up to ``MAX_GAP`` supports ahead); an apex is taken when it folds by
+    ``MIN_FOLD_DEG``, lies within a support of the point tried and within 37 deg of the
+    direction as seen from the last apex (simulated end faces turn by ~25 deg at the last
+    junction, so the apex beyond a failed section is off the straight line); the
+    direction then follows the apexes with ``MOMENTUM``."""
     added = []
-    back = max(1, int(round(0.5 * rho / step)))
-    for end, prev in ((pts[-1], pts[max(len(pts) - 1 - back, 0)]), (pts[0], pts[min(back, len(pts) - 1)])):
-        q, d = end.copy(), _unit(end - prev)
+    s = arc_length(pts)
+    for end, u in ((pts[-1], s[-1] - s), (pts[0], s)):
+        # the direction of the last support of the crease (a line fit: the refined points
+        # are a dense section step apart, and the direction between two of them strayed by
+        # 30 deg under their scatter)
+        near = pts[u <= rho]
+        if len(near) < 2:
+            near = pts
+        d = np.linalg.svd(near - near.mean(axis=0), full_matrices=False)[2][0]
+        d = d if d @ (end - near.mean(axis=0)) >= 0 else -d
+        q = end.copy()
         new = []
         for _ in range(max_steps):
             got = None
             for k in range(1, int(MAX_GAP * rho / step) + 1):
                 g = q + k * step * d
                 apex, bend, _, _ = _cross_section(P_all, tree_all, g, d, up_of(g), rho, spacing)
-                if apex is not None and bend >= MIN_FOLD_DEG and np.linalg.norm(apex - g) < 0.5 * rho:
+                if (apex is not None and bend >= MIN_FOLD_DEG and np.linalg.norm(apex - g) < rho
+                        and _unit(apex - q) @ d >= 0.8):
                     got = apex
                     break
             if got is None:
@@ -876,16 +944,24 @@ def _refine_trace(S: _Surface, tr: np.ndarray, sign: int, failures: list):
     if ok.sum() < 3:
         failures.append(float(np.nanmedian(bends)) if np.any(np.isfinite(bends)) else math.nan)
         return None
-    kept = pts[ok]
+    kept = _despike(_trim_ends(pts[ok], S.rho), S.spacing)
     before, after = _extend(S.P, S.tree, kept, up_of, S.rho, S.spacing, S.max_steps, 0.5 * S.rho)
-    full = _despike(np.vstack([np.reshape(before, (-1, 3)), kept, np.reshape(after, (-1, 3))]), S.spacing)
-    if (len(before) or len(after)) and len(full) >= 3:
-        # the extension steps half a support at a time: section the whole crease
-        # again as densely as the trace, now that it reaches the ends
+    # the continuation's apexes are half a support apart, on straight end faces: resampled
+    # as densely as the sections, so that the smoothing and _to_ends see as many points there
+    parts = [kept]
+    if len(before):
+        parts.insert(0, _resample_step(np.vstack([before, kept[:1]]), S.step_dense)[:-1])
+    if len(after):
+        parts.append(_resample_step(np.vstack([kept[-1:], after]), S.step_dense)[1:])
+    full = np.vstack(parts)
+    if len(parts) > 1:
+        # section the continued crease again as densely as the trace, along its own
+        # tangents; where a section fails (junctions, the sheet's ends) the continuation's
+        # point stays (dropping the failures took the end faces off again: simulated N=9
+        # l=100 scans, which turn by 25 deg at their last junctions)
         tr2, pts2, bends2, rms2, ok2 = _sections(S, full, up_of)
-        if ok2.sum() >= ok.sum():
-            tr, bends, rms, ok = tr2, bends2, rms2, ok2
-            full = _despike(pts2[ok2], S.spacing)
+        full = _despike(np.where(ok2[:, None], pts2, tr2), S.spacing)
+        tr, bends, rms, ok = tr2, bends2, rms2, ok2
     length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())
     if _max_turn_deg(full, S.rho) > MAX_TRACE_TURN_DEG:
         return None  # turned onto a transverse crease: not the central one
@@ -926,6 +1002,11 @@ def _finish(S: _Surface, cand) -> CreaseTrace:
     head, tail, ends_mm = _to_ends(S.P, S.tree, pts, rho, S.spacing, S.step_dense)
     pts = np.vstack([head, pts, tail])
     turn = _max_turn_deg(pts, rho)
+    turn2 = _max_turn_deg(pts, rho, skip=1)
+    if turn2 > MAX_FINISHED_TURN2_DEG:
+        return CreaseTrace(False, f"the crease found turns by {turn2:.0f} deg within two supports (more than "
+                                  f"{MAX_FINISHED_TURN2_DEG:g}): it strays onto another ridge", trace=tr,
+                           fold_deg=fold, sign=sign)
     if turn > MAX_FINISHED_TURN_DEG:
         return CreaseTrace(False, f"the crease found turns by {turn:.0f} deg within one support (more than "
                                   f"{MAX_FINISHED_TURN_DEG:g}): it strays onto another ridge", trace=tr,

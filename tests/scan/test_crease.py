@@ -191,13 +191,16 @@ def test_long_faces_extra_traces_refined_by_crossings_first(monkeypatch, tmp_pat
 def test_finished_turn_limit_passes_an_accordion_and_catches_a_hooked_end():
     """The central crease turns by w / R at each junction (10 deg for w = 14.3 at R = 82 mm)
     and a simulated end face by up to ~25 deg at the last junction; a head that hooked
-    onto another ridge (measured on a simulated state: 37 deg over one support) is refused."""
-    from scan.crease import MAX_FINISHED_TURN_DEG, _max_turn_deg
+    onto another ridge (measured on a simulated state: 37 deg over one support) is refused;
+    over two supports (MAX_FINISHED_TURN2_DEG) this polyline turns by 35 deg (the end
+    face's 25 plus a junction's 10), the creases found on scans of a simulated N=9 l=100
+    state by 28-31, a head that turned onto a facet ridge of the end face by 50."""
+    from scan.crease import MAX_FINISHED_TURN2_DEG, MAX_FINISHED_TURN_DEG, _max_turn_deg
 
     R, w, n = 82.0, 14.3, 10
-    ang = np.arange(n + 1) * w / R
-    ang[-1] = ang[-2] + np.radians(25.0)  # the end face turned
-    V = np.column_stack([np.cumsum(np.r_[0.0, w * np.cos(ang[:-1])]), np.cumsum(np.r_[0.0, w * np.sin(ang[:-1])]),
+    ang = np.arange(n) * w / R  # the n faces' directions
+    ang[-1] += np.radians(25.0)  # the end face turned by 25 deg more at the last junction
+    V = np.column_stack([np.cumsum(np.r_[0.0, w * np.cos(ang)]), np.cumsum(np.r_[0.0, w * np.sin(ang)]),
                          np.zeros(n + 1)])
     from accordion.polyline import densify
 
@@ -210,3 +213,34 @@ def test_finished_turn_limit_passes_an_accordion_and_catches_a_hooked_end():
     hook = crease[0] - 3.0 * t + 7.5 * side  # the first points up to 7.5 mm off to the side
     hooked = np.vstack([hook + (crease[0] - hook) * np.linspace(0, 1, 12)[:-1, None], crease])
     assert _max_turn_deg(hooked, rho) > MAX_FINISHED_TURN_DEG
+    # over two supports: the end face's 25 deg plus the arc passes; a head turning by 45
+    # deg at the first junction (a facet ridge of the end face) does not
+    assert _max_turn_deg(crease, rho, skip=1) < MAX_FINISHED_TURN2_DEG
+    a = ang[1] - np.radians(45.0)  # the head's direction, 45 deg off the next face's
+    H = V[1] - w * np.array([np.cos(a), np.sin(a), 0.0])
+    turned = densify(np.vstack([H, V[1:]]), 40)
+    assert _max_turn_deg(turned, rho, skip=1) > MAX_FINISHED_TURN2_DEG
+
+
+def test_trim_ends_drops_apexes_pulled_off_the_crease_and_keeps_a_turning_end():
+    """A refined crease whose last two apexes sat on a transverse crease, 5 and 7 mm off
+    (measured at a junction of a simulated N=9 l=100 scan): both dropped, nothing else; an
+    end face that turns by 25 deg a third of a support before the end is kept whole."""
+    from scan.crease import _trim_ends
+
+    rho, step = 6.5, 1.0
+    s = np.arange(0.0, 60.0 + step / 2, step)
+    line = np.column_stack([s, 0.02 * np.sin(s), np.zeros_like(s)])  # straight, small scatter
+    pulled = line.copy()
+    pulled[0, 1] += 7.0
+    pulled[1, 1] += 5.0
+    out = _trim_ends(pulled, rho)
+    assert len(out) == len(line) - 2
+    assert np.array_equal(out, line[2:])
+    kink = 0.33 * rho  # the end face begins here, turned by 25 deg
+    a = np.radians(25.0)
+    bent = line.copy()
+    head = s < kink
+    bent[head, 0] = kink - (kink - s[head]) * np.cos(a)
+    bent[head, 1] = (kink - s[head]) * np.sin(a)
+    assert np.array_equal(_trim_ends(bent, rho), bent)

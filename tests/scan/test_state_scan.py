@@ -137,3 +137,55 @@ def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path
         if code == 0:
             worst = max(worst, cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0].max())
     assert worst < 0.3
+
+
+@pytest.fixture(scope="module")
+def long_state():
+    """The simulated N=9 l=100 w=14.3 state (regime II, l/w = 7): its end faces turn by
+    24-26 deg at the first and last junctions (the faces between by 3-14 deg)."""
+    sim = run_simulation(Pattern.from_mm_deg(9, 100.0, 14.3, psi0_deg=90.0), "medium", h_mm=14.3 / 1.5)
+    assert sim is not None
+    return sim
+
+
+def _analyze_long(long_state, tmp_path, capsys, seed):
+    A = scan_of_state(long_state.vertices, long_state.faces, long_state.rest_vertices, long_state.crease, 9,
+                      14.3, 100.0, spacing=0.6, noise=0.1, rng=np.random.default_rng(seed))
+    path = tmp_path / "long_state.ply"
+    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
+    code = main([str(path), "--N", "9", "--w-mm", "14.3", "--l-mm", "100", "--json", "--quiet"])
+    return A, code, json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_long_faced_state_is_traced_into_its_end_faces(long_state, tmp_path, capsys, seed):
+    """Before the crease's continuation took its direction from a line over the last
+    support (instead of two points a section step apart), kept its points past a failed
+    section, and dropped apexes pulled onto a transverse crease, the crease stopped at the
+    first junction: seed 1 printed R 7.5% high (81% of (N+1) w traced), seed 3 either
+    hooked onto the end face or was refused.  Measured now: R +0.03% and +0.35%, the
+    crease 99.6% and 99.3% of (N+1) w."""
+    A, code, r = _analyze_long(long_state, tmp_path, capsys, seed)
+    assert code == 0, r.get("error")
+    assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
+    P = np.asarray(r["crease_points"])
+    assert np.linalg.norm(np.diff(P, axis=0), axis=1).sum() > 0.98 * 10 * 14.3
+    from scipy.spatial import cKDTree
+
+    d = cKDTree(densify(A.crease, 50)).query(P)[0]
+    assert np.median(d) < 0.15
+    assert d.max() < 1.0
+
+
+def test_a_head_that_turns_onto_a_facet_ridge_is_not_taken(long_state, tmp_path, capsys, monkeypatch):
+    """Seed 3 of the long state: without the two-support turn limit the crease's head
+    follows a sharp facet ridge of the end face from the first junction (each one-support
+    chord turning by 22-25 deg, 50 deg over two supports; points up to 13.7 mm off, R 4.3%
+    high) and passes every other check; with it the next candidate is taken (the test
+    above)."""
+    import scan.crease
+
+    monkeypatch.setattr(scan.crease, "MAX_FINISHED_TURN2_DEG", np.inf)
+    A, code, r = _analyze_long(long_state, tmp_path, capsys, 3)
+    assert code == 0
+    assert abs(r["R_mm"] / A.R - 1) > 0.03
