@@ -87,6 +87,15 @@ JUNCTION_BAND = (0.15, 0.6)
 MIN_JUNCTION_BEND = 3.0
 #: Coarse sampling of the crease for the first nearest-sample search, mm.
 COARSE_MM = 1.0
+#: The distances between free-edge tips of neighbouring transverse creases (each one face
+#: edge, w long in the sheet) must be alike: largest over smallest at most
+#: ``TIP_CHORD_SPREAD``, and none below ``MIN_TIP_CHORD`` w, else the flank's tips are not
+#: trusted.  Measured: 0.85-1.05 w on scans of regime I states and of the idealised buckled
+#: edges (spread <= 1.24), 1.32-1.42 w on the idealised pleat-0.2 surface (not isometric;
+#: 1.08), 0.0-3.7 w (spread 2.4 to inf) where tips were found off their creases on
+#: long-faced states.
+TIP_CHORD_SPREAD = 1.35
+MIN_TIP_CHORD = 0.6
 
 
 def material_coordinates(P: np.ndarray, crease: np.ndarray, step: float):
@@ -407,7 +416,11 @@ def measure_regime(vertices: np.ndarray, crease: np.ndarray, N: int, w: float,
     dict: ``regime`` ('I', 'II', 'III' or None), ``basis``, ``edge_out_of_plane``
     [flank -1, flank +1] (None where holes left fewer than 4 tips of a set that N has),
     ``n_tips`` per flank, ``twist_contrast``, ``twist`` (``r_mm``, ``phi_rad`` per flank),
-    ``twist_contrast_ci95``, the thresholds, ``n_junction_folds`` (junctions where a
+    ``twist_contrast_ci95``, the thresholds, ``tip_chord_over_w`` per flank (the smallest
+    and largest distance between the tips of neighbouring transverse creases, over w: a
+    flank where they differ by more than ``TIP_CHORD_SPREAD`` or one is below
+    ``MIN_TIP_CHORD`` is not measured, its ``edge_out_of_plane`` None),
+    ``n_junction_folds`` (junctions where a
     transverse crease's fold was found, :func:`_junctions`; a ridge that is not the
     central crease has few), ``junction_s_mm`` (the N junctions' arc lengths along
     ``crease`` from its first point, mm; may lie beyond its ends when it does not reach
@@ -424,19 +437,28 @@ def measure_regime(vertices: np.ndarray, crease: np.ndarray, N: int, w: float,
     frames = [_junction_frame(dense, s_dense, sj, w) for sj in s_j]
     L = (N + 1) * w
     # free-edge tips
-    dev, n_tips = [], []
+    dev, n_tips, chords = [], [], []
     for sd in (-1, 1):
         on = np.flatnonzero(side == sd)
         tips = {0: [], 1: []}
+        found = {}
         for j, (J, T) in enumerate(frames, start=1):
             near = on[np.abs(s[on] - s_j[j - 1]) < w]
             t = _tip(P[near], (P[near] - J) @ T, r[near], w, spacing)
             if t is not None:
                 tips[j % 2].append(t)
+                found[j] = t
         n_tips.append(len(tips[0]) + len(tips[1]))
         expected = {1: (N + 1) // 2, 0: N // 2}  # odd, even creases
         missing = any(len(tips[k]) < 4 <= e for k, e in expected.items())
-        dev.append(None if missing else edge_out_of_plane(tips[1], tips[0], L))
+        # neighbouring tips are one face edge apart: w along the sheet, so their chord is w
+        # or a little less; tips found off their creases are not (long faces: the material
+        # coordinate of points 100 mm from a crease curved to R ~ 80 mm folds several faces
+        # into the search window)
+        ch = [float(np.linalg.norm(found[j + 1] - found[j])) / w for j in found if j + 1 in found]
+        chords.append([min(ch), max(ch)] if ch else None)
+        inconsistent = bool(ch) and (min(ch) < MIN_TIP_CHORD or max(ch) > TIP_CHORD_SPREAD * min(ch))
+        dev.append(None if (missing or inconsistent) else edge_out_of_plane(tips[1], tips[0], L))
     # twist profile on the face next to the middle transverse crease (between junctions
     # m - 1 and m, as the simulation's); which end of the crease is its start is not
     # known, so both faces next to it are measured (mirror images in a symmetric sheet)
@@ -494,4 +516,4 @@ def measure_regime(vertices: np.ndarray, crease: np.ndarray, N: int, w: float,
             "twist_contrast": contrast, "twist_contrast_ci95": ci,
             "twist": {k: {"r_mm": v[0], "phi_rad": v[1]} for k, v in profiles.items()},
             "buckling_tol": BUCKLING_TOL, "facet_contrast": FACET_CONTRAST, "n_junction_folds": n_folded,
-            "junction_s_mm": [float(x) for x in s_j], "elapsed_s": time.perf_counter() - t0}
+            "tip_chord_over_w": chords, "junction_s_mm": [float(x) for x in s_j], "elapsed_s": time.perf_counter() - t0}

@@ -127,7 +127,7 @@ def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_pa
 
 @pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states a few crease points next to "
                    "the junctions still stray beyond 0.3 mm (benchmarks/results/scan_crease.md: within 0.3 mm on "
-                   "6/9 scans of this state, worst 0.44 mm; 1/8 of the N=7 w=10 state, worst 0.60 mm)")
+                   "7/10 scans of this state, worst 0.36 mm; 8/10 of the N=7 w=10 state, worst 0.57 mm)")
 def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path, capsys):
     from scipy.spatial import cKDTree
 
@@ -189,3 +189,21 @@ def test_a_head_that_turns_onto_a_facet_ridge_is_not_taken(long_state, tmp_path,
     A, code, r = _analyze_long(long_state, tmp_path, capsys, 3)
     assert code == 0
     assert abs(r["R_mm"] / A.R - 1) > 0.03
+
+
+def test_free_edge_tips_found_off_their_creases_do_not_decide_buckling(long_state, tmp_path, capsys):
+    """Seed 2 of the long state (regime II, its own free-edge numbers 0.0035 and 0.0018):
+    with l = 100 mm from a crease curved to R = 82 mm the tips were found 1-34 mm from the
+    true ones, neighbouring tips 0.29-3.0 w apart instead of ~w, and one flank read 0.039 >
+    0.02: regime III, wrong.  A flank whose neighbouring tips are not alike apart (largest
+    over smallest > 1.35, or one < 0.6 w) is not measured (scans of regime I states and of
+    buckled idealised edges: 0.85-1.05 w)."""
+    A, code, r = _analyze_long(long_state, tmp_path, capsys, 2)
+    assert code == 0
+    ev = r["regime_evidence"]
+    assert r["regime"] != "III"
+    assert ev["edge_out_of_plane"] == [None, None]
+    from scan.regime import MIN_TIP_CHORD, TIP_CHORD_SPREAD
+
+    for lo, hi in ev["tip_chord_over_w"]:
+        assert lo < MIN_TIP_CHORD or hi > TIP_CHORD_SPREAD * lo
