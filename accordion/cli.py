@@ -220,8 +220,14 @@ class OutputDir:
             )
         return dest
 
-    def _record(self, name: str) -> None:
-        self._written.append(name)
+    def _own(self, name: str) -> None:
+        """List ``name`` in the manifest *before* the file is renamed into place: a run
+        stopped between the two (SIGTERM right after the rename, as
+        tests/robustness/test_faults.py does) must not leave a finished file that the
+        resumed run then refuses as not written by creaselab.  A listed name whose file
+        never appeared is harmless (ownership is only asked of existing files)."""
+        if name in self._owned:
+            return
         self._owned.add(name)
         try:
             atomic_write_text(self.root / MANIFEST, json.dumps({"files": sorted(self._owned)}, indent=1))
@@ -233,11 +239,12 @@ class OutputDir:
         dest = self.path(name)
         if dest is None:
             return None
+        self._own(name)
         try:
             atomic_write_bytes(dest, data)
         except OSError as exc:
             raise CommandError(f"cannot write {dest}: {exc.strerror}") from None
-        self._record(name)
+        self._written.append(name)
         return dest
 
     def write_text(self, name: str, text: str) -> Path | None:
@@ -258,6 +265,7 @@ class OutputDir:
         tmp = dest.with_name(f".{dest.stem}.partial{suffix}")
         try:
             writer(tmp)
+            self._own(name)
             os.replace(tmp, dest)
         except BaseException as exc:
             try:
@@ -267,7 +275,7 @@ class OutputDir:
             if isinstance(exc, OSError):
                 raise CommandError(f"cannot write {dest}: {exc.strerror or exc}") from None
             raise
-        self._record(name)
+        self._written.append(name)
         return dest
 
     def resumable(self, name: str, key: str | None) -> dict | None:
