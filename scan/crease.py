@@ -945,6 +945,8 @@ def _refine_trace(S: _Surface, tr: np.ndarray, sign: int, failures: list):
         failures.append(float(np.nanmedian(bends)) if np.any(np.isfinite(bends)) else math.nan)
         return None
     kept = _despike(_trim_ends(pts[ok], S.rho), S.spacing)
+    if len(kept) < 3:
+        return None
     before, after = _extend(S.P, S.tree, kept, up_of, S.rho, S.spacing, S.max_steps, 0.5 * S.rho)
     # the continuation's apexes are half a support apart, on straight end faces: resampled
     # as densely as the sections, so that the smoothing and _to_ends see as many points there
