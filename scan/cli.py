@@ -61,6 +61,9 @@ COVERAGE_SAFETY = 1.5
 #: ... and when either end face (junction to sheet end) is traced over less than this
 #: fraction of w: half, so that no more of it is extrapolated than was measured.
 MIN_END_FACE_TRACED = 0.5
+#: With the pattern known, a refusal suggests a smaller support when it exceeds this
+#: fraction of w.
+SUPPORT_HINT_FRACTION = 0.6
 #: The central crease shows a transverse fold at this fraction of its N junctions at least.
 MIN_JUNCTION_FRACTION = 0.5
 
@@ -151,6 +154,21 @@ def _check_coverage(crease, L, w, junctions, R, towards, corr):
         )
     return (f"the crease found covers {100 * length / L:.0f}% of (N+1) w; its R moves by {sens:.2g}% "
             f"per % left out, so the untraced ends are estimated to move R by < {100 * bias:.2g}%")
+
+
+def _support_hint(support_mm, args) -> str:
+    """A hint when the APSS support is most of a face width: the faces are then smoothed
+    into the crease (simulated N=11 l=56 w=8 scans at filter scale 10, support 6.4 mm:
+    4 of 5 had no ridge candidates; at filter scale 7 (4.5 mm) all 5 were analysed, R
+    within 1.6%; at the suggested 6.2 (4.0 mm) 3, R within 1.4%, and 2 refused).  Empty
+    otherwise."""
+    if args.w_mm is None or support_mm <= SUPPORT_HINT_FRACTION * args.w_mm:
+        return ""
+    scale = "--support-mm" if args.support_mm is not None else "--filter-scale"
+    now = args.support_mm if args.support_mm is not None else args.filter_scale
+    return (f"the APSS support ({support_mm:.2g} mm) is {support_mm / args.w_mm:.2g} of w = {args.w_mm:g} mm, so "
+            f"the faces are smoothed into the crease: try {scale} {now * 0.5 * args.w_mm / support_mm:.2g} "
+            "(half of w); ")
 
 
 def _check_junctions(ev, N):
@@ -273,6 +291,7 @@ def _handler(args, out) -> dict:
                                 expected_length=L, validate=is_central if L is not None else None)
         if not crease:
             raise AnalysisError(f"no trustworthy central crease: {crease.message}; "
+                                f"{_support_hint(support_mm, args)}"
                                 "use --curvature-only for surfaces that are not accordions")
         warnings.extend(crease.warnings)
         # the paper's R is the best-fit arc to the crease *curve*: every mm of it weighs the

@@ -160,3 +160,19 @@ def test_coverage_refuses_a_crease_missing_an_end_face(end_turn, monkeypatch):
     assert abs(R_half / R_true - 1) > 0.04
     with pytest.raises(cli.AnalysisError, match="R moves by"):  # the trim estimate, not the end-face rule
         cli._check_coverage(SimpleNamespace(points=half), L, w, sj - 0.45 * w, R_half, None, None)
+
+
+def test_refusal_suggests_a_support_of_half_a_face_when_the_support_is_most_of_one():
+    """Simulated N=11 l=56 w=8 scans at filter scale 10 (support 6.4 mm) were refused with
+    no ridge; at filter scale 5-7 all five were analysed (R within 2%).  The refusal names
+    the filter scale for a support of w/2; no hint when the support is small or w unknown."""
+    from argparse import Namespace
+
+    from scan.cli import _support_hint
+
+    args = Namespace(w_mm=8.0, support_mm=None, filter_scale=10.0)
+    hint = _support_hint(6.43, args)
+    assert "--filter-scale 6.2" in hint
+    assert _support_hint(4.5, args) == ""
+    assert _support_hint(6.43, Namespace(w_mm=None, support_mm=None, filter_scale=10.0)) == ""
+    assert "--support-mm 4" in _support_hint(6.0, Namespace(w_mm=8.0, support_mm=6.0, filter_scale=10.0))
