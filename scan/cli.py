@@ -122,7 +122,7 @@ def _check_coverage(crease, L, w, junctions, R, towards, corr):
     the crease is refused.  Returns a warning (or None) when R is kept while more than 2%
     is missing."""
     from accordion.measure import measure_crease
-    from accordion.polyline import even_sampling
+    from accordion.polyline import arc_length, even_sampling
 
     pts = np.asarray(crease.points, float)
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
@@ -139,7 +139,7 @@ def _check_coverage(crease, L, w, junctions, R, towards, corr):
                 "long: how the end face curves is not measured, and it can move R by several %; if --N and "
                 "--w-mm are right, try a smaller --filter-scale"
             )
-    s = np.concatenate([[0.0], np.cumsum(seg)])
+    s = arc_length(pts)
     cut = 0.02 * L
     keep = (s >= cut) & (s <= length - cut)
     m = measure_crease(even_sampling(pts[keep]), N=None, w=None, towards=towards, correlation_length=corr)

@@ -440,15 +440,14 @@ def measure_regime(vertices: np.ndarray, crease: np.ndarray, N: int, w: float,
     dev, n_tips, chords = [], [], []
     for sd in (-1, 1):
         on = np.flatnonzero(side == sd)
-        tips = {0: [], 1: []}
-        found = {}
+        found = {}  # junction number -> its tip
         for j, (J, T) in enumerate(frames, start=1):
             near = on[np.abs(s[on] - s_j[j - 1]) < w]
             t = _tip(P[near], (P[near] - J) @ T, r[near], w, spacing)
             if t is not None:
-                tips[j % 2].append(t)
                 found[j] = t
-        n_tips.append(len(tips[0]) + len(tips[1]))
+        tips = {k: [t for j, t in found.items() if j % 2 == k] for k in (0, 1)}
+        n_tips.append(len(found))
         expected = {1: (N + 1) // 2, 0: N // 2}  # odd, even creases
         missing = any(len(tips[k]) < 4 <= e for k, e in expected.items())
         # neighbouring tips are one face edge apart: w along the sheet, so their chord is w
