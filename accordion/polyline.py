@@ -30,6 +30,7 @@ __all__ = [
     "turning_angles",
     "Segmentation",
     "segment_polyline",
+    "tls_line",
     "detect_vertices",
     "kappa_discrete",
 ]
@@ -225,7 +226,14 @@ def _line_costs(P: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     return np.where(i + Lm <= n, np.maximum(lam, 0.0), np.inf)
 
 
-def _tls_line(Q: np.ndarray):
+def tls_line(Q: np.ndarray):
+    """Total-least-squares line through points: (centroid, unit direction oriented from
+    the first point towards the last, residual sum of squares).
+
+    Parameters
+    ----------
+    Q : (n, d) float ndarray, n >= 2
+    """
     c = Q.mean(axis=0)
     _, s, Vt = np.linalg.svd(Q - c, full_matrices=False)
     d = Vt[0]
@@ -331,10 +339,10 @@ def segment_polyline(
         Q = P[a:b]
         cut = int(trim * len(Q))
         Qt = Q[cut: len(Q) - cut] if len(Q) - 2 * cut >= 3 else Q
-        c, d, r = _tls_line(Qt)
+        c, d, r = tls_line(Qt)
         origins.append(c)
         dirs.append(d)
-        _, _, r_all = _tls_line(Q)
+        _, _, r_all = tls_line(Q)
         rss += r_all
         # Standard error of the line's angle: sigma / sqrt(sum of squared abscissae).
         m = len(Qt)

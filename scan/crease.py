@@ -43,7 +43,7 @@ from functools import partial
 import numpy as np
 
 from accordion.plane import fit_plane
-from accordion.polyline import arc_length, resample
+from accordion.polyline import arc_length, resample, tls_line
 
 __all__ = ["CreaseTrace", "extract_crease"]
 
@@ -649,8 +649,7 @@ def _trim_ends(pts, rho):
             ref = (u >= 0.5 * rho) & (u <= 2.0 * rho)
             if ref.sum() < 4:
                 continue
-            c = pts[ref].mean(axis=0)
-            t = np.linalg.svd(pts[ref] - c, full_matrices=False)[2][0]
+            c, t, _ = tls_line(pts[ref])
             head = np.flatnonzero(u < 0.5 * rho)
             v = pts[head] - c
             off = np.linalg.norm(v - np.outer(v @ t, t), axis=1)
@@ -676,15 +675,14 @@ def _extend(P_all, tree_all, pts, up_of, rho, spacing, max_steps, step):
     direction then follows the apexes with ``MOMENTUM``."""
     added = []
     s = arc_length(pts)
-    for end, u in ((pts[-1], s[-1] - s), (pts[0], s)):
+    for at_end in (True, False):
+        end, u = (pts[-1], s[-1] - s) if at_end else (pts[0], s)
         # the direction of the last support of the crease (a line fit: the refined points
         # are a dense section step apart, and the direction between two of them strayed by
         # 30 deg under their scatter)
-        near = pts[u <= rho]
-        if len(near) < 2:
-            near = pts
-        d = np.linalg.svd(near - near.mean(axis=0), full_matrices=False)[2][0]
-        d = d if d @ (end - near.mean(axis=0)) >= 0 else -d
+        near = pts[u <= rho] if (u <= rho).sum() >= 2 else pts
+        # oriented towards this end: the near points ordered so that it comes last
+        _, d, _ = tls_line(near if at_end else near[::-1])
         q = end.copy()
         new = []
         for _ in range(max_steps):
