@@ -17,7 +17,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from accordion._numba import call_sized
+
 from ._kernels import fold_angle_kernel
+
+#: fewest hinges for a parallel kernel call, by derivative order (where one thread needs
+#: ~2 ms: 0.14-0.27 / 0.4-0.5 us per hinge at order 0 / 2, measured 2026-12-13;
+#: accordion._numba.call_sized)
+PARALLEL_MIN = {0: 10000, 1: 7000, 2: 5000}
 
 __all__ = ["fold_angle", "fold_angle_derivatives", "hinge_energy"]
 
@@ -76,7 +83,7 @@ def fold_angle_derivatives(x0, x1, x2, x3, hessian: bool = True, gradient: bool 
     """
     X = [np.ascontiguousarray(x, float) for x in (x0, x1, x2, x3)]
     order = 0 if not gradient else (2 if hessian else 1)
-    phi, grad, hess = fold_angle_kernel(*X, SIGMA, order)
+    phi, grad, hess = call_sized(fold_angle_kernel, len(X[0]), PARALLEL_MIN[order], *X, SIGMA, order)
     return phi, (grad if order >= 1 else None), (hess if order >= 2 else None)
 
 

@@ -18,7 +18,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from accordion._numba import call_sized
+
 from ._kernels import membrane_kernel
+
+#: fewest triangles for a parallel kernel call, by derivative order (where one thread needs
+#: ~2 ms: 0.02-0.05 / 0.47 us per triangle at order 0 / 2, measured 2026-12-13;
+#: accordion._numba.call_sized)
+PARALLEL_MIN = {0: 50000, 1: 10000, 2: 4000}
 
 __all__ = ["lame_plane_stress", "rest_shape", "membrane_energy"]
 
@@ -77,7 +84,8 @@ def membrane_energy(x: np.ndarray, faces: np.ndarray, G: np.ndarray, area: np.nd
     hess : (m, 9, 9) float ndarray, N/mm, or None
     """
     lam, mu = lame_plane_stress(E, nu)
-    e, g, H = membrane_kernel(np.ascontiguousarray(x, float), np.ascontiguousarray(faces, np.int64),
-                              np.ascontiguousarray(G, float), np.ascontiguousarray(area, float),
-                              float(lam), float(mu), float(t), int(order))
+    e, g, H = call_sized(membrane_kernel, len(faces), PARALLEL_MIN[int(order)],
+                         np.ascontiguousarray(x, float), np.ascontiguousarray(faces, np.int64),
+                         np.ascontiguousarray(G, float), np.ascontiguousarray(area, float),
+                         float(lam), float(mu), float(t), int(order))
     return e, (g if order >= 1 else None), (H if order >= 2 else None)

@@ -30,7 +30,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from accordion._numba import call_sized
+
 from ._kernels import plate_kernel
+
+#: fewest stencils for a parallel kernel call, by derivative order (where one thread needs
+#: ~2 ms: 0.08 / 1.7 us per stencil at order 0 / 2, measured 2026-12-13;
+#: accordion._numba.call_sized)
+PARALLEL_MIN = {0: 25000, 1: 5000, 2: 1200}
 
 __all__ = ["plate_stencils", "plate_energy"]
 
@@ -96,7 +103,8 @@ def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.nd
     grad : (k, 27) float ndarray, N, or None
     hess : (k, 27, 27) float ndarray, N/mm, or None
     """
-    e, g, H = plate_kernel(np.ascontiguousarray(x, float), np.ascontiguousarray(nodes, np.int64),
-                           np.ascontiguousarray(coef, float), np.ascontiguousarray(area, float),
-                           float(B), float(nu), int(order))
+    e, g, H = call_sized(plate_kernel, len(nodes), PARALLEL_MIN[int(order)],
+                         np.ascontiguousarray(x, float), np.ascontiguousarray(nodes, np.int64),
+                         np.ascontiguousarray(coef, float), np.ascontiguousarray(area, float),
+                         float(B), float(nu), int(order))
     return e, (g if order >= 1 else None), (H if order >= 2 else None)
