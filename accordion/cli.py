@@ -124,7 +124,9 @@ def finite_float(text: str) -> float:
 
 def make_parser(prog: str, description: str) -> ArgumentParser:
     """A parser with the flags every command shares (--json, --out, --debug, --quiet)."""
-    p = ArgumentParser(prog=prog, description=description)
+    # no abbreviations: ``--jso`` would be taken for --json by argparse but not by run()'s
+    # own check for a JSON error object
+    p = ArgumentParser(prog=prog, description=description, allow_abbrev=False)
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", type=Path, help="write result files into DIR")
     p.add_argument("--debug", action="store_true", help="show tracebacks and debug logs")
@@ -380,6 +382,12 @@ def run(
     except MemoryError:
         return _fail("out of memory: try a smaller input or a coarser setting", EXIT_ANALYSIS, want_json)
     except Exception as exc:  # noqa: BLE001 - the contract forbids tracebacks
+        signalled = _signal_behind(exc)
+        if signalled is KeyboardInterrupt:
+            return _fail("interrupted", 130, want_json)
+        if signalled is _Terminated:
+            return _fail("terminated (SIGTERM); rerun the same command to resume", 128 + signal.SIGTERM,
+                         want_json)
         if debug:
             raise
         return _fail(
@@ -390,6 +398,21 @@ def run(
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _signal_behind(exc: BaseException):
+    """KeyboardInterrupt or _Terminated when one of them is what ``exc`` wraps: a signal
+    that arrives inside a numba kernel surfaces as "SystemError: CPUDispatcher(...)
+    returned a result with an exception set", the signal's exception as its context."""
+    seen = set()
+    e = exc
+    while e is not None and id(e) not in seen:
+        seen.add(id(e))
+        for kind in (KeyboardInterrupt, _Terminated):
+            if isinstance(e, kind):
+                return kind
+        e = e.__cause__ or e.__context__
+    return None
 
 
 class _Terminated(BaseException):

@@ -100,3 +100,30 @@ def test_npy_and_json_inputs(tmp_path, capsys):
 def test_help_exits_zero(capsys):
     assert main(["--help"]) == 0
     assert "usage" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("signalled, code, message", [("term", 143, "terminated (SIGTERM)"),
+                                                      ("int", 130, "interrupted")])
+def test_a_signal_inside_a_compiled_kernel_is_reported_as_the_signal(capsys, signalled, code, message):
+    """A signal that arrives inside a numba kernel surfaces as a SystemError whose cause is
+    the signal's exception (outside check, 2026-12-13: exit 3 "internal error (SystemError:
+    CPUDispatcher(...) returned a result with an exception set)")."""
+    from accordion import cli
+
+    def handler(args, out):
+        try:
+            raise cli._Terminated() if signalled == "term" else KeyboardInterrupt()
+        except BaseException as exc:
+            raise SystemError("CPUDispatcher(<function k>) returned a result with an exception set") from exc
+
+    rc = cli.run(cli.make_parser("t", "t"), handler, ["--json"])
+    cap = capsys.readouterr()
+    assert rc == code
+    assert json.loads(cap.out) == {"error": json.loads(cap.out)["error"], "exit_code": code}
+    assert cap.err.strip().splitlines()[-1].startswith(f"error: {message}")
+
+
+def test_flags_are_not_abbreviated(crease_csv, capsys):
+    """argparse would take --jso for --json, which run()'s literal check does not see."""
+    assert main([str(crease_csv), "--jso"]) == 2
+    assert capsys.readouterr().err.startswith("error: unrecognized arguments: --jso")
