@@ -108,6 +108,8 @@ def load_scan(path) -> RawScan:
     import trimesh
 
     path = Path(path)
+    if path.is_dir():
+        raise ScanFormatError(f"{path}: is a directory, not a mesh file")
     if not path.is_file():
         raise ScanFormatError(f"{path}: no such file")
     if path.suffix.lower() not in SUFFIXES:
@@ -131,10 +133,34 @@ def load_scan(path) -> RawScan:
     F = None if F is None or len(F) == 0 else np.asarray(F, dtype=np.int64)
     if F is not None and (F.ndim != 2 or F.shape[1] != 3):
         raise ScanFormatError(f"{path}: faces are not triangles")
+    if path.suffix.lower() == ".ply":
+        declared = _ply_counts(path)
+        got = {"vertex": len(V), "face": 0 if F is None else len(F)}
+        short = [f"{got[k]} of the {n} {k}s declared" for k, n in declared.items() if k in got and got[k] < n]
+        if short:
+            # trimesh reads a cut ASCII PLY without complaint (outside check, 2026-12-13:
+            # half of a sphere's file analysed as 2537 of its 81920 faces)
+            raise ScanFormatError(f"{path}: truncated: it holds only {' and '.join(short)} by its header")
     n_finite = int(np.all(np.isfinite(V), axis=1).sum())
     if n_finite == 0:
         raise ScanFormatError(f"{path}: every vertex is NaN or infinite")
     return RawScan(V, F, path)
+
+
+def _ply_counts(path: Path) -> dict:
+    """Element counts a PLY header declares ({'vertex': n, 'face': m, ...}); empty when the
+    header cannot be read."""
+    with open(path, "rb") as fh:
+        head = fh.read(65536)
+    end = head.find(b"end_header")
+    if not head.startswith(b"ply") or end < 0:
+        return {}
+    counts = {}
+    for line in head[:end].decode("ascii", "replace").splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] == "element" and parts[2].isdigit():
+            counts[parts[1]] = int(parts[2])
+    return counts
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -231,8 +257,17 @@ def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
     """Unit PCA normals of a point cloud, oriented consistently.
 
     Orientation propagates over a k-NN graph (Hoppe et al. 1992, open3d's
-    ``orient_normals_consistent_tangent_plane``); the global sign makes most normals
-    point along the cloud's thinnest principal axis (a scan is seen from one side).
+    ``orient_normals_consistent_tangent_plane``); the global sign makes the normals point
+    away from the cloud's centroid on the whole (outward on a closed or cap-like surface,
+    so that a sphere reads H = +1/R), which does not depend on the scan's pose.  Where
+    that is undecided (a nearly flat sheet: sum of n.(p - centroid) below 1% of its sum
+    of magnitudes) the normals point along the cloud's thinnest principal axis, signed
+    so that its largest component is positive.
+
+    Until 2026-12-13 the sign followed the thinnest principal axis alone, whose SVD sign
+    is arbitrary: the same sphere or dome came out H > 0 or H < 0 with the pose (outside
+    check), and an exactly planar cloud crashed open3d's orientation (Qhull precision
+    error); a planar cloud's normals are now oriented along that axis directly.
 
     Parameters
     ----------
@@ -249,16 +284,22 @@ def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
     P = np.asarray(points, float)
     _, idx = _knn(P, k)
     _, nrm = _plane_residuals(P, idx)
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P))
-    pc.normals = o3d.utility.Vector3dVector(nrm)
-    pc.orient_normals_consistent_tangent_plane(k)
-    N = np.asarray(pc.normals).copy()
-    # global sign: along the cloud's thinnest principal axis (a scan is seen from one side)
     c = P - P.mean(axis=0)
     axis = np.linalg.svd(c[:: max(1, len(P) // 20000)], full_matrices=False)[2][-1]
-    if np.sum(N @ axis) < 0:
-        N = -N
-    return N
+    axis = axis if axis[np.argmax(np.abs(axis))] > 0 else -axis
+    # centred: open3d's orientation split a sphere 50-100 mm from the origin into two
+    # oppositely oriented halves (4000 points, R = 20 mm; fine at the origin)
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(c))
+    pc.normals = o3d.utility.Vector3dVector(nrm)
+    try:
+        pc.orient_normals_consistent_tangent_plane(k)
+        N = np.asarray(pc.normals).copy()
+    except RuntimeError:  # Qhull fails on an exactly planar cloud: one plane, one normal
+        N = nrm * np.where(nrm @ axis < 0, -1.0, 1.0)[:, None]
+    radial = np.einsum("ij,ij->i", N, c)
+    if abs(radial.sum()) > 0.01 * np.abs(radial).sum():
+        return N if radial.sum() > 0 else -N
+    return N if np.sum(N @ axis) >= 0 else -N
 
 
 def clean_scan(raw: RawScan, *, outlier_z: float = OUTLIER_Z, outlier_k: int = OUTLIER_K,
@@ -374,6 +415,10 @@ def clean_scan(raw: RawScan, *, outlier_z: float = OUTLIER_Z, outlier_k: int = O
     idx_keep = np.flatnonzero(keep)
     if len(idx_keep) < 16:
         raise ScanFormatError(f"only {len(idx_keep)} vertices survive cleaning (need at least 16)")
+    sv = np.linalg.svd(V0[idx_keep[:: max(1, len(idx_keep) // 20000)]] - V0[idx_keep].mean(axis=0),
+                       compute_uv=False)
+    if not sv[1] > 1e-6 * sv[0]:
+        raise ScanFormatError("the points lie on a line, not on a surface")
     local = np.full(n, -1)
     local[idx_keep] = np.arange(len(idx_keep))
     input_to_clean = np.where(alive, local[rep], -1)

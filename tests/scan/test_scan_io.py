@@ -104,3 +104,69 @@ def test_inconsistent_winding_is_repaired():
     assert c.removed["reoriented_normals"] > 0
     dots = np.einsum("ij,ij->i", c.normals, S.normals[c.input_to_clean >= 0])
     assert np.all(dots > 0.9) or np.all(dots < -0.9)
+
+
+def _rotation(rng):
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.diag(r))
+
+
+def test_point_cloud_normals_point_outward_whatever_the_pose():
+    """A sphere and a spherical cap as point clouds: the estimated normals point outward
+    (H = +1/R by the conventions) in every pose.  Until 2026-12-13 the global sign followed
+    the SVD's thinnest axis, whose sign is arbitrary: the same cap came out inward in
+    three of six poses (outside check)."""
+    from scan.io import estimate_normals
+    from scan.surfaces import sphere
+
+    S = sphere(R=20.0, n=4000)
+    cap = S.vertices[S.vertices[:, 2] > 8.0]  # a dome, ~30% of the sphere
+    rng = np.random.default_rng(3)
+    for P in (S.vertices, cap):
+        for _ in range(6):
+            Q = _rotation(rng)
+            X = P @ Q.T + rng.normal(size=3) * 50.0
+            N = estimate_normals(X)
+            centre = np.zeros(3) @ Q.T + (X - P @ Q.T)[0]
+            outward = np.einsum("ij,ij->i", N, X - centre) / np.linalg.norm(X - centre, axis=1)
+            assert np.mean(outward > 0.9) > 0.99
+
+
+def test_planar_and_collinear_point_clouds():
+    """An exactly planar cloud crashed open3d's normal orientation (Qhull precision error,
+    exit 3 'internal error'); now it is analysed (one normal).  A collinear cloud is not a
+    surface: refused (exit 2 in the CLI)."""
+    from scan.io import estimate_normals
+
+    g = np.linspace(0.0, 30.0, 61)
+    X, Y = np.meshgrid(g, g)
+    P = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)]) @ _rotation(np.random.default_rng(1)).T
+    N = estimate_normals(P)
+    assert np.allclose(np.abs(N @ N[0]), 1.0)
+    assert np.all(N @ N[0] > 0)
+    t = np.linspace(0.0, 50.0, 500)
+    line = np.column_stack([t, 2 * t, -t])
+    with pytest.raises(ScanFormatError, match="line"):
+        clean_scan(RawScan(line, None, None))
+
+
+@pytest.mark.parametrize("keep", [0.5, 0.9])
+def test_a_truncated_ascii_ply_is_refused(tmp_path, mesh, keep):
+    """trimesh reads a cut ASCII PLY without complaint; the header's counts catch it
+    (outside check, 2026-12-13: half of a sphere's file was analysed)."""
+    full = tmp_path / "full.ply"
+    full.write_bytes(trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).export(file_type="ply",
+                                                                                      encoding="ascii"))
+    assert len(load_scan(full).faces) == len(mesh.faces)
+    data = full.read_bytes()
+    cut = tmp_path / "cut.ply"
+    cut.write_bytes(data[: data.rfind(b"\n", 0, int(keep * len(data))) + 1])
+    with pytest.raises(ScanFormatError, match="truncated"):
+        load_scan(cut)
+
+
+def test_a_directory_is_named_as_one(tmp_path):
+    d = tmp_path / "scan.ply"
+    d.mkdir()
+    with pytest.raises(ScanFormatError, match="directory"):
+        load_scan(d)
