@@ -21,6 +21,9 @@ from accordion.cli import AnalysisError, InputError, add_pattern_args, make_pars
 
 __all__ = ["main"]
 
+#: Bounding-box diagonals (mm) outside which the scan's length unit is questioned in a warning:
+#: folded sheets are centimetres to a metre across.
+PLAUSIBLE_SIZE_MM = (2.0, 5000.0)
 log = logging.getLogger("creaselab.scan")
 
 
@@ -184,7 +187,7 @@ def _check_junctions(ev, N):
 def _handler(args, out) -> dict:
     from .apss import apss_curvature
     from .io import ScanFormatError, clean_scan, load_scan, to_input_order
-    from .trust import trusted_mask
+    from .trust import MAX_SUPPORT_EXTENT, trusted_mask
 
     if args.w_mm is not None and args.N is None:
         raise InputError("--w-mm needs --N (Eq. 1 divides by (N+1) w)")
@@ -213,6 +216,12 @@ def _handler(args, out) -> dict:
     except ScanFormatError as exc:
         raise InputError(f"{exc}; give a PLY, OBJ or STL mesh in mm") from None
     warnings = []
+    size = float(np.linalg.norm(np.ptp(scan.vertices, axis=0)))
+    if not PLAUSIBLE_SIZE_MM[0] <= size <= PLAUSIBLE_SIZE_MM[1]:
+        # lengths are read as mm; a scan in metres (or um) passes every other check
+        warnings.append(f"the surface is {size:.3g} mm across: is the file in mm? (read as mm; a scan in "
+                        f"metres would be {1000 * size:.3g} mm)" if size < PLAUSIBLE_SIZE_MM[0] else
+                        f"the surface is {size:.3g} mm across: is the file in mm? (read as mm)")
     n_removed = int((scan.input_to_clean < 0).sum())
     if n_removed:
         reasons = ", ".join(f"{k} {v}" for k, v in scan.removed.items() if v and k != "degenerate_faces")
@@ -230,7 +239,14 @@ def _handler(args, out) -> dict:
     if n_valid == 0:
         raise AnalysisError("the APSS fit failed everywhere; try a larger --filter-scale")
     frac = float(trusted.sum() / len(trusted))
-    if frac < 0.5:
+    failed = 1.0 - n_valid / len(curv.mean)
+    if failed > 0.5:
+        warnings.append(f"the APSS fit failed at {100 * failed:.0f}% of the vertices (too few neighbours in "
+                        "the support): try a larger --filter-scale")
+    elif np.median(curv.support) > MAX_SUPPORT_EXTENT * float(np.linalg.norm(np.ptp(scan.vertices, axis=0))):
+        warnings.append(f"the support ({np.median(curv.support):.3g} mm) is more than half the surface's size: "
+                        "the fit spans the whole object, no curvature is trusted (try a smaller --filter-scale)")
+    elif frac < 0.5:
         warnings.append(f"only {100 * frac:.0f}% of the vertices are a full support away from a boundary: "
                         "curvature elsewhere is biased (try a smaller --filter-scale)")
     med, p95 = _stats(curv.mean, trusted)

@@ -9,7 +9,12 @@ and h, and 40-170% within h/4.
 
 * Meshes: a vertex is trusted when its Euclidean distance to the nearest boundary vertex
   (edge used by one face) is at least its support h; boundary loops smaller than
-  ``TRUST_MIN_HOLE`` h (the one-ring holes left by removed outliers) are ignored.
+  ``TRUST_MIN_HOLE`` h (the one-ring holes left by removed outliers) are ignored unless
+  they are at least half as large as the largest loop (a surface's own edges: an open
+  cylinder's two rims at a support of several times its size were both ignored, every
+  vertex trusted and H 30% off, outside check 2026-12-13).
+* Any surface: a vertex whose support exceeds ``MAX_SUPPORT_EXTENT`` x the surface's
+  bounding-box diagonal is not trusted (the fit then spans the whole object).
 * Point clouds (no boundary edges): when the weighted centroid of the neighbours is
   within ``TRUST_OFFSET`` h of the projected point in the tangent plane.
 """
@@ -27,6 +32,8 @@ TRUST_OFFSET = 0.02
 #: Holes smaller than this fraction of the support (e.g. a removed outlier's one ring)
 #: do not make their surroundings untrusted.
 TRUST_MIN_HOLE = 0.25
+#: Largest trusted support, in units of the surface's bounding-box diagonal.
+MAX_SUPPORT_EXTENT = 0.5
 
 
 def boundary_vertices(faces: np.ndarray, n: int) -> np.ndarray:
@@ -62,7 +69,8 @@ def boundary_distance(points: np.ndarray, faces: np.ndarray, min_hole: float = 0
     faces : (m, 3) int ndarray
     min_hole : float
         Boundary loops whose extent (largest bounding-box side) is below this are
-        ignored: a removed outlier leaves a one-ring hole that hardly changes the fit.
+        ignored, unless at least half as large as the largest loop: a removed outlier
+        leaves a one-ring hole that hardly changes the fit.
 
     Returns
     -------
@@ -89,7 +97,8 @@ def boundary_distance(points: np.ndarray, faces: np.ndarray, min_hole: float = 0
         hi = np.full((lab.max() + 1, 3), -np.inf)
         np.minimum.at(lo, lb, P[bv])
         np.maximum.at(hi, lb, P[bv])
-        big = (hi - lo).max(axis=1) >= min_hole
+        ext = (hi - lo).max(axis=1)
+        big = (ext >= min_hole) | (ext >= 0.5 * ext.max())
         b[bv[big[lb]]] = True
     else:
         b[be // n] = True
@@ -115,6 +124,9 @@ def trusted_mask(points: np.ndarray, faces: np.ndarray | None, curvature) -> np.
         False also where the curvature is NaN.
     """
     ok = np.isfinite(curvature.mean)
+    P = np.asarray(points, float)
+    diag = float(np.linalg.norm(np.ptp(P, axis=0))) if len(P) else 0.0
+    ok &= curvature.support <= MAX_SUPPORT_EXTENT * diag
     if faces is not None and len(faces):
         h = curvature.support
         return ok & (boundary_distance(points, faces, TRUST_MIN_HOLE * float(np.median(h))) >= h)

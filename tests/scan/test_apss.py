@@ -232,3 +232,28 @@ def test_gather_buffer_holds_every_block_of_cells(split):
     brute = max(counts[max(i - k, 0):i + k + 1, max(j - k, 0):j + k + 1, max(m - k, 0):m + k + 1].sum()
                 for i in range(g.dims[0]) for j in range(g.dims[1]) for m in range(g.dims[2]))
     assert g.capacity == brute
+
+
+def test_a_support_larger_than_the_surface_trusts_nothing():
+    """A closed-around open cylinder (arc 360 deg, R = 15 mm, 40 mm long) at filter scale
+    300: both rims are smaller than a quarter of the support, and until 2026-12-13 both
+    were ignored as 'small holes', so every vertex was trusted and H read 30% high
+    (outside check).  A surface's own edges (loops at least half the largest) always
+    count, and a support beyond half the surface's diagonal is never trusted."""
+    from scan.surfaces import cylinder
+    from scan.trust import boundary_distance, trusted_mask
+
+    S = cylinder(R=15.0, length=40.0, arc_deg=360.0, n=8000)
+    import trimesh
+
+    tm = trimesh.Trimesh(S.vertices, S.faces, process=True)  # the seam merged: two rims
+    V, F = np.asarray(tm.vertices), np.asarray(tm.faces)
+    N = tm.vertex_normals
+    d = boundary_distance(V, F, min_hole=1000.0)  # both rims far below min_hole, but the largest
+    assert np.isfinite(d).all() and d.max() < 20.1
+    c = apss_curvature(V, N, filter_scale=300.0)
+    assert not trusted_mask(V, F, c).any()
+    c10 = apss_curvature(V, N, filter_scale=10.0)
+    t10 = trusted_mask(V, F, c10)
+    assert t10.mean() > 0.5
+    assert np.median(np.abs(c10.mean[t10] - 1 / 30)) < 1e-3

@@ -176,3 +176,28 @@ def test_refusal_suggests_a_support_of_half_a_face_when_the_support_is_most_of_o
     assert _support_hint(4.5, args) == ""
     assert _support_hint(6.43, Namespace(w_mm=None, support_mm=None, filter_scale=10.0)) == ""
     assert "--support-mm 4" in _support_hint(6.0, Namespace(w_mm=8.0, support_mm=6.0, filter_scale=10.0))
+
+
+def test_a_scan_in_metres_and_a_support_larger_than_the_surface_are_named(tmp_path, capsys):
+    """Outside check (2026-12-13): a sphere exported in metres was analysed without a word
+    (H = 50 '1/mm'), and a filter scale far beyond the surface gave no warning; a closed
+    sphere at filter scale 1 (the fit fails everywhere) was told to use a *smaller* scale."""
+    S = sphere(R=40.0, n=5000)
+    p = tmp_path / "m.ply"
+    trimesh.Trimesh(S.vertices / 1000.0, S.faces, process=False).export(p)
+    code, stdout, err = _run([str(p), "--json", "--curvature-only"], capsys)
+    assert code == 0, err
+    assert any("in mm?" in w and "metres would be" in w for w in json.loads(stdout)["warnings"])
+    p = tmp_path / "s.ply"
+    trimesh.Trimesh(S.vertices, S.faces, process=False).export(p)
+    code, stdout, err = _run([str(p), "--json", "--curvature-only", "--support-mm", "200"], capsys)
+    d = json.loads(stdout)
+    assert code == 0 and d["curvature"]["n_trusted"] == 0
+    assert any("more than half the surface" in w for w in d["warnings"])
+    code, stdout, err = _run([str(p), "--json", "--curvature-only", "--filter-scale", "1"], capsys)
+    d = json.loads(stdout)
+    said = [d["error"]] if code == 3 else d["warnings"]  # exit 3 where the fit failed at every vertex
+    assert any("try a larger --filter-scale" in w for w in said)
+    assert not any("smaller --filter-scale" in w for w in said)
+    code, stdout, err = _run([str(p), "--json", "--curvature-only"], capsys)
+    assert json.loads(stdout)["warnings"] == []
