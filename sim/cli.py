@@ -81,7 +81,8 @@ AUTO_RTOL = 0.01
 
 
 def _auto(pattern, args, half):
-    """Refine until R converges to AUTO_RTOL; returns (SimResult, label, reason, h_mm)."""
+    """Refine until R converges to AUTO_RTOL; returns (SimResult, label, reason, h_mm, warning),
+    the warning None unless R did not converge."""
     import time
 
     from .observables import measure_R
@@ -98,7 +99,7 @@ def _auto(pattern, args, half):
         res = simulate(pattern, resolution or "medium", h_mm=h_mm, timeout=left, **_simulate_kw(args, pattern, half))
         if not res.success:
             if prev is None:
-                return res, label, f"auto: {label} did not converge", h_mm
+                return res, label, f"auto: {label} did not converge", h_mm, None
             break
         R = measure_R(res)[0].R
         chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs)")
@@ -107,12 +108,19 @@ def _auto(pattern, args, half):
             change = 100 * abs(R - prev[3]) / abs(R)
             why = (f"auto: {prev[1]} is converged: the next finer mesh changes R by {change:.2g}% <= "
                    f"{100 * AUTO_RTOL:g}% ({'; '.join(chain)})")
-            return prev[0], prev[1], why, prev[2]
+            return prev[0], prev[1], why, prev[2], None
+        last = prev
         prev = (res, label, h_mm, R)
-    res, label, h_mm, _ = prev
+    res, label, h_mm, R = prev
     why = (f"auto: R not converged to {100 * AUTO_RTOL:g}% within the meshes tried; reporting the finest "
            f"({'; '.join(chain)})")
-    return res, label, why, h_mm
+    warning = f"R is not converged under mesh refinement ({why[6:]})"
+    if len(chain) > 1:
+        warning = (f"R is not converged under mesh refinement: the last refinement ({last[1]} -> {label}) "
+                   f"changed it by {100 * abs(R - last[3]) / abs(R):.2g}%, more than {100 * AUTO_RTOL:g}% "
+                   f"({'; '.join(chain)}); without --holes the line-hinge model's R keeps rising with "
+                   "refinement (docs/sim.md, 'Known limits')")
+    return res, label, why, h_mm, warning
 
 
 def _handler(args, out) -> dict:
@@ -127,6 +135,7 @@ def _handler(args, out) -> dict:
         raise InputError(f"--model half needs an odd N (got N={pattern.N}); use --model full")
     half = {"auto": None, "half": True, "full": False}[args.model]
     h_mm = args.h_mm
+    warning = None
     if args.h_mm is not None:
         resolution, reason = "h", f"--h-mm {args.h_mm} given"
         res = simulate(pattern, "medium", h_mm=h_mm, timeout=args.timeout, **_simulate_kw(args, pattern, half))
@@ -136,13 +145,15 @@ def _handler(args, out) -> dict:
             raise InputError("--holes needs a shell mesh: use --resolution medium/fine or --h-mm")
         res = simulate(pattern, resolution, timeout=args.timeout, **_simulate_kw(args, pattern, half))
     else:
-        res, resolution, reason, h_mm = _auto(pattern, args, half)
+        res, resolution, reason, h_mm, warning = _auto(pattern, args, half)
     if not res.success:
         raise AnalysisError(f"the solver did not converge ({res.message}, residual {res.residual_norm:.3g} N "
                             f"after {res.newton_iterations} Newton iterations); try --steps 10, a larger "
                             "--max-iter or --timeout, or a coarser --resolution")
     result = summarize(res, resolution, reason, h_mm)
     result["params"]["holes"] = bool(args.holes)
+    if warning:
+        result["warnings"].append(warning)
     _write_outputs(res, result, out)
     return result
 

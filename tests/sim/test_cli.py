@@ -117,3 +117,24 @@ def test_thermal_creases_flag(capsys):
 def test_default_creases_keep_their_length(run_out):
     _, d, _ = run_out
     assert d["params"]["crease_strain"] == 0.0 and "crease_stretch" not in d["energy"]
+
+
+def test_auto_resolution_warns_when_R_is_not_converged(capsys, monkeypatch):
+    """--resolution auto that ends without two meshes agreeing to 1% said so only in
+    resolution_reason, with warnings empty (outside check, 2026-12-13: N=5 l=10 w=10, the
+    last refinement moved R by 25%).  Two cheap levels here (h = w and h = w/1.5 disagree
+    by far more than 1%); with a tolerance that they meet, no warning."""
+    import sim.cli as cli
+
+    monkeypatch.setattr(cli, "AUTO_LEVELS", (("h=w", None, 1.0), ("h=w/1.5", None, 1 / 1.5)))
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--json", "--quiet"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert "not converged" in d["resolution_reason"]
+    warned = [w for w in d["warnings"] if "not converged under mesh refinement" in w]
+    assert len(warned) == 1 and "h=w -> h=w/1.5" in warned[0]
+    monkeypatch.setattr(cli, "AUTO_RTOL", 10.0)
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert "is converged" in d["resolution_reason"]
+    assert not any("not converged" in w for w in d["warnings"])
