@@ -103,18 +103,28 @@ def fit_psi0(
         evals.append((q, inside[q]))
     vals = [f(p) for p in grid]
 
-    def root(target):
-        for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:], strict=True):
-            if not (math.isfinite(fa) and math.isfinite(fb)):
-                continue
-            ga, gb = fa - target, fb - target
-            if ga == 0:
-                return a
-            if ga * gb < 0:
-                return brentq(lambda p: f(p) - target, a, b, xtol=xtol_deg)
-        return None
-
-    p = root(curvature_exp)
+    brackets = []
+    for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:], strict=True):
+        if math.isfinite(fa) and math.isfinite(fb) and ((fa - curvature_exp) * (fb - curvature_exp) < 0
+                                                         or fa == curvature_exp):
+            brackets.append((a, b))
+    if len(brackets) > 1:
+        # R_sim(Psi0) is not monotonic over the range (the simulator's equilibria jump):
+        # several rest angles give the measured curvature and none is the answer
+        where = ", ".join(f"[{a:g}, {b:g}]" for a, b in brackets)
+        return Psi0Fit(False, f"several rest angles give the measured curvature {curvature_exp:.4g}/mm (in {where} "
+                       "deg): the simulated curvature is not monotonic in Psi0 (different equilibria); "
+                       "narrow --psi0-range around one", evaluations=evals)
+    p = None
+    if brackets:
+        a, b = brackets[0]
+        p = a if f(a) == curvature_exp else brentq(lambda q: f(q) - curvature_exp, a, b, xtol=xtol_deg)
+        jump = _jump_near(cache, a, b, MONOTONE_RTOL)
+        if jump is not None:
+            (qa, va), (qb, vb) = jump
+            return Psi0Fit(False, f"the simulated curvature jumps from {va:.4g} to {vb:.4g}/mm between Psi0 = "
+                           f"{qa:g} and {qb:g} deg, next to the solution (different equilibria): the rest "
+                           "angle matching the measured curvature is not unique", evaluations=evals)
     if p is None:
         finite = [v for v in vals if math.isfinite(v)]
         rng = (min(finite), max(finite)) if finite else (math.nan, math.nan)
@@ -139,3 +149,27 @@ def fit_psi0(
             ends = sorted(p + (c - curvature_exp) / slope for c in curvature_exp_ci95)
             ci = tuple(e if lo_deg <= e <= hi_deg else None for e in ends)
     return Psi0Fit(True, "ok", p, ci, evals)
+
+
+#: A step of the simulated curvature against the trend of the range by more than this
+#: fraction of its size is a jump between equilibria, not the smooth R(Psi0).
+MONOTONE_RTOL = 0.02
+
+
+def _jump_near(cache: dict, a: float, b: float, rtol: float):
+    """The first pair of neighbouring evaluations within one grid interval of the bracket
+    [a, b] whose curvature steps against the overall trend by more than ``rtol`` (relative),
+    or None.  Outside check (2026-12-13): the N=7 l=80 w=14.3 simulation at Psi0 = 92 deg
+    gave R = 37 mm between ~62 mm neighbours, and the root was taken at that jump (94.2 deg,
+    interval 0.03 deg wide) instead of near 90."""
+    pts = sorted((q, v) for q, v in cache.items() if math.isfinite(v))
+    if len(pts) < 3:
+        return None
+    trend = math.copysign(1.0, pts[-1][1] - pts[0][1])
+    width = b - a
+    for (qa, va), (qb, vb) in zip(pts[:-1], pts[1:], strict=True):
+        if qb < a - width - 1e-9 or qa > b + width + 1e-9:
+            continue
+        if (vb - va) * trend < -rtol * max(abs(va), abs(vb)):
+            return (qa, va), (qb, vb)
+    return None

@@ -48,6 +48,29 @@ def test_fit_psi0_monotone_model_and_interval():
     assert len(fit.evaluations) < 40
 
 
+def test_fit_psi0_refuses_a_jump_between_equilibria_next_to_the_root():
+    """The outside check's case (2026-12-13): a smooth k(Psi0) but one simulation on
+    another branch (R = 37 mm between ~62 mm neighbours at 92 deg).  The grid 80..100
+    then has its only sign change at the jump, and Brent returned the jump (94.2 deg with
+    a 0.03 deg interval) instead of the root near 89.7: now refused."""
+    def smooth(psi):
+        return 0.016 - 1.5e-4 * (psi - 88.0)
+
+    def k(psi):
+        return 1 / 37.4 if 91.0 <= psi <= 93.0 else smooth(psi)
+
+    target = smooth(89.7)
+    assert fit_psi0(smooth, target, lo_deg=80, hi_deg=100).psi0_deg == pytest.approx(89.7, abs=0.1)
+    fit = fit_psi0(k, target, lo_deg=80, hi_deg=100)
+    assert not fit and "jumps" in fit.message
+
+
+def test_fit_psi0_refuses_several_roots():
+    fit = fit_psi0(lambda p: 0.01 + 0.002 * math.sin(math.radians(4 * p)), 0.01, lo_deg=60, hi_deg=175,
+                   n_grid=12)
+    assert not fit and "several rest angles" in fit.message
+
+
 def test_fit_psi0_out_of_range_fails():
     fit = fit_psi0(lambda p: 0.01, 0.5)
     assert not fit and "outside" in fit.message
