@@ -222,6 +222,14 @@ class OutputDir:
             )
         return dest
 
+    def check(self, names: Iterable[str]) -> None:
+        """Refuse now (InputError) if any of ``names`` could not be written later: an input or
+        a file creaselab did not write.  A command that writes several files calls this
+        before its work, so that it does not leave half a report beside the refusal."""
+        if self.root is not None:
+            for name in names:
+                self.path(name)
+
     def _own(self, name: str) -> None:
         """List ``name`` in the manifest *before* the file is renamed into place: a run
         stopped between the two (SIGTERM right after the rename, as

@@ -46,7 +46,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--batch", action="store_true",
                    help="EXPERIMENT is a CSV with columns file, N, l_mm, w_mm[, t_mm]: one table and Fig. 2")
     add_pattern_args(p)
-    p.add_argument("--psi0-deg", type=positive_float, default=90.0, help="rest angle of the simulation (90)")
+    p.add_argument("--psi0-deg", type=positive_float, default=None,
+                   help="rest angle of the simulation (90; with --sim: the simulation's own)")
     p.add_argument("--sim", type=Path, help="a simulate-accordion result.json to compare with")
     p.add_argument("--resolution", choices=["coarse", "medium", "fine"], default="coarse",
                    help="mesh of the simulations run here (coarse)")
@@ -96,7 +97,7 @@ def _pattern(args) -> Pattern:
         raise InputError("the pattern is needed: give --N --l-mm --w-mm, or a <name>.pattern.json beside "
                          "the experiment")
     try:
-        return Pattern.from_mm_deg(N, l_mm, w_mm, t_mm, psi0_deg=args.psi0_deg)
+        return Pattern.from_mm_deg(N, l_mm, w_mm, t_mm, psi0_deg=90.0 if args.psi0_deg is None else args.psi0_deg)
     except (ValueError, TypeError) as exc:
         raise InputError(f"pattern: {exc}") from None
 
@@ -114,9 +115,9 @@ def _experiment(args, pattern: Pattern) -> tuple[str, dict, object]:
         if not isinstance(d, dict) or "error" in d:
             raise InputError(f"{path}: not a successful analyze-photo / analyze-scan result")
         if "crease_px" in d:
-            return "photo", d, None
+            return "photo", _checked(d, path, "crease_px", 2), None
         if "crease_points" in d and "n_vertices" in d:
-            return "scan", d, None
+            return "scan", _checked(d, path, "crease_points", 3), None
         raise InputError(f"{path}: neither an analyze-photo nor an analyze-scan result")
     if path.suffix.lower() in IMAGE_SUFFIXES:
         from photo.analyze import PhotoOptions, analyze_photo
@@ -148,6 +149,70 @@ def _experiment(args, pattern: Pattern) -> tuple[str, dict, object]:
             raise err(f"{path.name}: {d.get('error')}")
         return "scan", d, None
     raise InputError(f"{path}: unsupported experiment (a photo, a mesh, or an analyze-* JSON)")
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _checked(d: dict, path: Path, crease_key: str, dim: int) -> dict:
+    """An analyze-photo / analyze-scan JSON whose numbers compare-accordion uses, checked
+    (exit 2 on a malformed one instead of an internal error deep in the comparison; outside
+    check, 2026-12-13: R_mm "abc", NaN or negative, a one-number interval, px_per_mm null or
+    0, a crease of one point each went through or crashed)."""
+    def bad(what):
+        return InputError(f"{path}: {what}; is it an unedited analyze-photo / analyze-scan result?")
+
+    for key in ("R_mm", "curvature_per_mm", "px_per_mm", "kappa_discrete_per_mm", "R_vertex_mm"):
+        v = d.get(key)
+        if v is not None and not _finite(v):
+            raise bad(f"{key} must be a finite number or null, got {v!r}")
+    for key in ("R_mm", "px_per_mm", "R_vertex_mm"):
+        if d.get(key) is not None and not d[key] > 0:
+            raise bad(f"{key} must be positive, got {d[key]!r}")
+    for key in ("R_mm_ci95", "curvature_per_mm_ci95"):
+        v = d.get(key)
+        if v is not None and not (isinstance(v, list) and len(v) == 2 and all(x is None or _finite(x) for x in v)):
+            raise bad(f"{key} must be [lo, hi] or null, got {v!r}")
+    try:
+        C = np.asarray(d[crease_key], dtype=float)
+    except (TypeError, ValueError):
+        raise bad(f"{crease_key} is not a list of points") from None
+    if C.ndim != 2 or C.shape[1] != dim or len(C) < 3 or not np.all(np.isfinite(C)):
+        raise bad(f"{crease_key} must hold at least 3 finite points of {dim} coordinates")
+    if crease_key == "crease_px" and d.get("px_per_mm") is None and d.get("R_mm") is not None:
+        raise bad("px_per_mm is missing while R_mm is given")
+    return d
+
+
+def _check_sim_pattern(args, pattern: Pattern, sim: dict) -> Pattern:
+    """The pattern of a --sim result against the one given: N, l and w must agree (exit 2;
+    outside check, 2026-12-13: a N=7 l=80 simulation was compared under flags N=13 l=61 and
+    the report named the flags' pattern); its Psi0 is taken unless --psi0-deg was given."""
+    params = sim.get("params") if isinstance(sim.get("params"), dict) else {}
+    given = {"N": pattern.N, "l_mm": pattern.l, "w_mm": pattern.w}
+    for key, v in given.items():
+        q = params.get(key)
+        if _finite(q) and not math.isclose(float(q), float(v), rel_tol=1e-6, abs_tol=1e-9):
+            raise InputError(f"--sim {args.sim} was simulated with {key} = {q:g}, but the pattern here has "
+                             f"{key} = {v:g}; give the pattern of that simulation")
+    psi = params.get("psi0_deg")
+    if _finite(psi) and not math.isclose(float(psi), pattern.psi0_deg, abs_tol=1e-6):
+        if args.psi0_deg is not None:
+            raise InputError(f"--sim {args.sim} was simulated at Psi0 = {psi:g} deg, not at --psi0-deg "
+                             f"{pattern.psi0_deg:g}")
+        pattern = pattern.replace(psi0=math.radians(float(psi)))
+    return pattern
+
+
+def _pattern_warnings(kind: str, exp: dict, pattern: Pattern) -> list:
+    """What in the experiment contradicts the pattern compared with it."""
+    v = exp.get("vertices_px" if kind == "photo" else "vertices")
+    n = 0 if v is None else len(v)
+    if n and n != pattern.N:
+        return [f"the experiment shows {n} vertices but the pattern has N = {pattern.N}: is it the same "
+                "sheet?"]
+    return []
 
 
 def _load_sim(path: Path) -> dict:
@@ -245,13 +310,18 @@ def _single(args, out) -> dict:
         raise InputError(f"--psi0-range must be LO,HI in degrees, got {args.psi0_range!r}") from None
     if not (0 < psi_lo < psi_hi <= 180):
         raise InputError("--psi0-range must satisfy 0 < LO < HI <= 180")
+    from .figures import REPORT_FILES
+
+    out.check(REPORT_FILES)  # before any work: no half report beside a refusal
     pattern = _pattern(args)
     kind, exp, analysis = _experiment(args, pattern)
     if exp.get("R_mm") is None:
         raise AnalysisError("the experiment has no R in mm (no scale): give --px-per-mm, --checkerboard or the "
                             "pattern")
     if args.sim is not None:
-        sim = load_simulation(args.sim, _load_sim(args.sim))
+        sim_json = _load_sim(args.sim)
+        pattern = _check_sim_pattern(args, pattern, sim_json)
+        sim = load_simulation(args.sim, sim_json)
     else:
         log.info("simulating N=%d l=%g w=%g psi0=%g (%s)", pattern.N, pattern.l, pattern.w, pattern.psi0_deg,
                  args.resolution)
@@ -260,6 +330,7 @@ def _single(args, out) -> dict:
             raise AnalysisError("the simulation of the pattern did not converge; try --resolution or --sim")
     result = {"experiment": str(args.experiment), "experiment_kind": kind, "pattern": pattern.to_dict(),
               "simulation_resolution": sim.summary.get("resolution")}
+    result["warnings"] = _pattern_warnings(kind, exp, pattern)
     result.update(compare_numbers(exp, sim.summary))
     result["alignment_rms_mm"] = None
     result["crease_alignment"] = align_photo(exp, sim.crease, args.similarity) if kind == "photo" else None

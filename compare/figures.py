@@ -143,6 +143,11 @@ def _deviation_map(deviation) -> bytes | None:
     return _png(fig)
 
 
+#: Every file write_report may write (compare-accordion checks them before its work).
+REPORT_FILES = ("report.html", "result.json", "overlay.png", "sim_shape.png", "alignment.png", "deviation.png",
+                "psi0_fit.png")
+
+
 def write_report(out, result: dict, exp: dict, sim, analysis, deviation=None) -> None:
     """Write report.html, result.json and the pictures into the --out folder."""
     pics = []

@@ -119,12 +119,17 @@ def fit_psi0(
     if brackets:
         a, b = brackets[0]
         p = a if f(a) == curvature_exp else brentq(lambda q: f(q) - curvature_exp, a, b, xtol=xtol_deg)
-        jump = _jump_near(cache, a, b, MONOTONE_RTOL)
+        # on the grid only: Brent's own evaluations may straddle a small jump at the root
+        # itself (N=5 l=30 w=14.3 near 120 deg: +2.3% within 0.1 deg), which moves the
+        # answer by no more than its tolerance; a reversal between grid points next to the
+        # bracket can hide another root
+        jump = _jump_near({q: cache[q] for q in grid}, a, b, MONOTONE_RTOL)
         if jump is not None:
             (qa, va), (qb, vb) = jump
-            return Psi0Fit(False, f"the simulated curvature jumps from {va:.4g} to {vb:.4g}/mm between Psi0 = "
-                           f"{qa:g} and {qb:g} deg, next to the solution (different equilibria): the rest "
-                           "angle matching the measured curvature is not unique", evaluations=evals)
+            return Psi0Fit(False, f"the simulated curvature steps from {va:.4g} to {vb:.4g}/mm between Psi0 = "
+                           f"{qa:g} and {qb:g} deg, against its trend and next to the solution (different "
+                           "equilibria): another rest angle may match the measured curvature; narrow "
+                           "--psi0-range or refine it", evaluations=evals)
     if p is None:
         finite = [v for v in vals if math.isfinite(v)]
         rng = (min(finite), max(finite)) if finite else (math.nan, math.nan)
@@ -157,9 +162,9 @@ MONOTONE_RTOL = 0.02
 
 
 def _jump_near(cache: dict, a: float, b: float, rtol: float):
-    """The first pair of neighbouring evaluations within one grid interval of the bracket
-    [a, b] whose curvature steps against the overall trend by more than ``rtol`` (relative),
-    or None.  Outside check (2026-12-13): the N=7 l=80 w=14.3 simulation at Psi0 = 92 deg
+    """The first pair of neighbouring evaluations (``cache``: Psi0 -> curvature) within one
+    grid interval of the bracket [a, b] whose curvature steps against the overall trend by
+    more than ``rtol`` (relative), or None.  Outside check (2026-12-13): the N=7 l=80 w=14.3 simulation at Psi0 = 92 deg
     gave R = 37 mm between ~62 mm neighbours, and the root was taken at that jump (94.2 deg,
     interval 0.03 deg wide) instead of near 90."""
     pts = sorted((q, v) for q, v in cache.items() if math.isfinite(v))

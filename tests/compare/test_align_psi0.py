@@ -62,7 +62,7 @@ def test_fit_psi0_refuses_a_jump_between_equilibria_next_to_the_root():
     target = smooth(89.7)
     assert fit_psi0(smooth, target, lo_deg=80, hi_deg=100).psi0_deg == pytest.approx(89.7, abs=0.1)
     fit = fit_psi0(k, target, lo_deg=80, hi_deg=100)
-    assert not fit and "jumps" in fit.message
+    assert not fit and "against its trend" in fit.message
 
 
 def test_fit_psi0_refuses_several_roots():

@@ -138,3 +138,67 @@ def test_scan_json_with_mesh_alignment_and_deviation_map(tmp_path, capsys):
     r = json.loads(o)
     assert r["alignment_rms_mm"] < 0.05
     assert (out / "deviation.png").stat().st_size > 5000
+
+
+def _photo_json(sim_and_photo, capsys):
+    from photo.cli import main as photo_main
+
+    d, p, simjson, sim, truth, ppm = sim_and_photo
+    assert photo_main([str(p), "--N", "7", "--w-mm", "14.3", "--px-per-mm", str(ppm), "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("edit, what", [
+    ({"R_mm": "abc"}, "R_mm"), ({"R_mm": -62.5}, "positive"), ({"R_mm": float("nan")}, "R_mm"),
+    ({"R_mm_ci95": [1.0]}, "R_mm_ci95"), ({"crease_px": [[1, 2]]}, "crease_px"), ({"crease_px": "x"}, "crease_px"),
+    ({"px_per_mm": None}, "px_per_mm"), ({"px_per_mm": 0}, "px_per_mm"),
+])
+def test_a_malformed_experiment_json_exits_2(sim_and_photo, capsys, tmp_path, edit, what):
+    """Outside check (2026-12-13): these went through (R_mm NaN or negative: exit 0) or
+    crashed as 'internal error' (exit 3)."""
+    d, p, simjson, *_ = sim_and_photo
+    r = {**_photo_json(sim_and_photo, capsys), **edit}
+    f = tmp_path / "exp.json"
+    f.write_text(json.dumps(r))
+    assert main([str(f), "--sim", str(simjson), "--N", "7", "--l-mm", "80", "--w-mm", "14.3", "--json"]) == 2
+    o, e = capsys.readouterr()
+    assert what in json.loads(o)["error"] and e.strip().splitlines()[-1].startswith("error:")
+
+
+def test_a_simulation_of_another_pattern_is_refused_and_a_vertex_mismatch_named(sim_and_photo, capsys, tmp_path):
+    """Outside check (2026-12-13): the N=7 l=80 simulation was compared under flags N=13
+    l=61.34 Psi0=120 with exit 0, the report naming the flags' pattern."""
+    d, p, simjson, *_ = sim_and_photo
+    f = tmp_path / "exp.json"
+    f.write_text(json.dumps(_photo_json(sim_and_photo, capsys)))
+    base = [str(f), "--sim", str(simjson), "--json"]
+    assert main(base + ["--N", "13", "--l-mm", "80", "--w-mm", "14.3"]) == 2
+    assert "N = 7" in json.loads(capsys.readouterr().out)["error"]
+    assert main(base + ["--N", "7", "--l-mm", "61.34", "--w-mm", "14.3"]) == 2
+    capsys.readouterr()
+    assert main(base + ["--N", "7", "--l-mm", "80", "--w-mm", "14.3", "--psi0-deg", "120"]) == 2
+    assert "Psi0" in json.loads(capsys.readouterr().out)["error"]
+    assert main(base + ["--N", "7", "--l-mm", "80", "--w-mm", "14.3"]) == 0  # the simulation's own Psi0
+    r = json.loads(capsys.readouterr().out)
+    assert r["pattern"]["psi0_deg"] == pytest.approx(90.0) and r["warnings"] == []
+    exp = json.loads(f.read_text())
+    exp["vertices_px"] = exp["vertices_px"][:5]
+    f.write_text(json.dumps(exp))
+    assert main(base + ["--N", "7", "--l-mm", "80", "--w-mm", "14.3"]) == 0
+    assert any("5 vertices" in w for w in json.loads(capsys.readouterr().out)["warnings"])
+
+
+def test_out_refuses_before_writing_a_report(sim_and_photo, capsys, tmp_path):
+    """Outside check (2026-12-13): with --out the folder of the --sim result.json the
+    refusal came after report.html and three pictures had been written beside it."""
+    import shutil
+
+    d, p, simjson, sim, truth, ppm = sim_and_photo
+    folder = tmp_path / "simcopy"
+    folder.mkdir()
+    shutil.copy(simjson, folder / "result.json")
+    before = sorted(x.name for x in folder.iterdir())
+    code = main([str(p), "--N", "7", "--l-mm", "80", "--w-mm", "14.3", "--px-per-mm", str(ppm),
+                 "--sim", str(folder / "result.json"), "--out", str(folder), "--json"])
+    assert code == 2 and "overwrite the input" in json.loads(capsys.readouterr().out)["error"]
+    assert sorted(x.name for x in folder.iterdir() if x.name != ".creaselab-manifest.json") == before
