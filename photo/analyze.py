@@ -178,6 +178,13 @@ def analyze_photo(grey: np.ndarray, options: PhotoOptions = PhotoOptions()) -> P
     if not m:
         return PhotoAnalysis(False, m.message, trace=trace, sheet=sheet, board=board, noise=noise, timings=tim)
     warn.extend(m.warnings)
+    if N is not None and m.segmentation is None:
+        # the crease cannot hold N + 1 pieces (outside check, 2026-12-13: --N 1000 went on to
+        # a pattern-length scale from that N, R_mm 7203 for ~100)
+        why = next((w for w in m.warnings if w.startswith("no vertices detected")), "no vertices detected")
+        return PhotoAnalysis(False, f"the crease cannot be split into N + 1 = {N + 1} straight pieces ({why}): "
+                             "check N, or photograph the sheet larger", trace=trace, sheet=sheet, board=board,
+                             noise=noise, timings=tim)
     if N is not None and m.segmentation is not None:
         seglen = np.linalg.norm(np.diff(m.segmentation.polyline, axis=0), axis=1)
         if seglen.min() < MIN_PIECE_PX:

@@ -36,6 +36,10 @@ class Checkerboard:
     mask: np.ndarray
 
 
+#: Most inner corners per side of a --checkerboard (OpenCV takes int patternSize).
+MAX_CORNERS = 1000
+
+
 def parse_checkerboard(text: str) -> tuple[int, int, float]:
     """Parse ``COLSxROWS:SQUARE_MM`` (inner corners, as OpenCV's patternSize).
 
@@ -47,6 +51,8 @@ def parse_checkerboard(text: str) -> tuple[int, int, float]:
     if not m:
         raise ValueError(f"--checkerboard must look like 6x4:10 (inner corners COLSxROWS, square mm), got {text!r}")
     cols, rows, sq = int(m.group(1)), int(m.group(2)), float(m.group(3))
+    if cols > MAX_CORNERS or rows > MAX_CORNERS:  # OpenCV cannot parse such a pattern size (exit 3 before)
+        raise ValueError(f"--checkerboard counts inner corners, at most {MAX_CORNERS} per side, got {text!r}")
     if cols < 2 or rows < 2 or not (sq > 0 and math.isfinite(sq)):
         raise ValueError(f"--checkerboard needs at least 2x2 inner corners and a positive square size, got {text!r}")
     return cols, rows, sq

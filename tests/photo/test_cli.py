@@ -136,3 +136,20 @@ def test_rotated_90_with_up_deg_and_tiff(photo_files, capsys, tmp_path):
     assert r["bit_depth"] == 16
     assert r["R_px"] == pytest.approx(truth["R_px"], rel=0.01)
     assert r["curvature_per_px"] > 0
+
+
+def test_an_N_the_crease_cannot_hold_is_refused_not_scaled(photo_files, capsys):
+    """Outside check (2026-12-13): --N 1000 left the vertex split failing, yet its (N+1) w
+    gave the pattern-length scale: R_mm 7203 for ~100, exit 0.  Now exit 3."""
+    d, p, case, truth = photo_files
+    code, out, err = _run([p, "--N", "1000", "--w-mm", "14.3", "--json"], capsys)
+    assert code == 3
+    assert "N + 1 = 1001 straight pieces" in json.loads(out)["error"]
+    code, out, err = _run([p, "--N", case.N, "--w-mm", case.w_mm, "--json"], capsys)
+    assert code == 0 and json.loads(out)["scale_source"] == "pattern-length"
+
+
+def test_a_checkerboard_count_opencv_cannot_take_exits_2(photo_files, capsys):
+    d, p, case, truth = photo_files
+    code, out, err = _run([p, "--checkerboard", "99999999999x4:8", "--json"], capsys)
+    assert code == 2 and "inner corners" in json.loads(out)["error"]
