@@ -87,7 +87,15 @@ def test_compare_batch_killed_and_resumed(photo_batch, tmp_path):
         shutil.copy(p, tmp_path / p.name)
     (tmp_path / "exps.csv").write_text("file,N,l_mm,w_mm\n" + "".join(f"{p.name},9,60,14.3\n" for p in paths[:3]))
     out = tmp_path / "out"
-    sim = ROOT / "sample_data" / "sim_N7_l80" / "result.json"  # one simulation for every row: fast
+    # one (coarse) simulation of the rows' pattern for every row: fast; a --sim of another
+    # pattern is refused since 2026-12-13
+    from accordion.pattern import Pattern
+    from compare.simulation import run_simulation
+
+    s = run_simulation(Pattern.from_mm_deg(9, 60.0, 14.3), "coarse")
+    assert s is not None
+    sim = tmp_path / "sim.json"
+    sim.write_text(json.dumps(s.summary, default=float))
     cmd = [sys.executable, "-m", "compare.cli", str(tmp_path / "exps.csv"), "--batch", "--sim", str(sim),
            "--out", str(out)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
