@@ -243,7 +243,7 @@ def _handler(args, out) -> dict:
     if failed > 0.5:
         warnings.append(f"the APSS fit failed at {100 * failed:.0f}% of the vertices (too few neighbours in "
                         "the support): try a larger --filter-scale")
-    elif np.median(curv.support) > MAX_SUPPORT_EXTENT * float(np.linalg.norm(np.ptp(scan.vertices, axis=0))):
+    elif np.median(curv.support) > MAX_SUPPORT_EXTENT * size:
         warnings.append(f"the support ({np.median(curv.support):.3g} mm) is more than half the surface's size: "
                         "the fit spans the whole object, no curvature is trusted (try a smaller --filter-scale)")
     elif frac < 0.5:
