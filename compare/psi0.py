@@ -123,7 +123,7 @@ def fit_psi0(
         # itself (N=5 l=30 w=14.3 near 120 deg: +2.3% within 0.1 deg), which moves the
         # answer by no more than its tolerance; a reversal between grid points next to the
         # bracket can hide another root
-        jump = _jump_near({q: cache[q] for q in grid}, a, b, MONOTONE_RTOL)
+        jump = _jump_near(dict(zip(grid, vals, strict=True)), a, b, MONOTONE_RTOL)
         if jump is not None:
             (qa, va), (qb, vb) = jump
             return Psi0Fit(False, f"the simulated curvature steps from {va:.4g} to {vb:.4g}/mm between Psi0 = "

@@ -63,6 +63,9 @@ def test_fit_psi0_refuses_a_jump_between_equilibria_next_to_the_root():
     assert fit_psi0(smooth, target, lo_deg=80, hi_deg=100).psi0_deg == pytest.approx(89.7, abs=0.1)
     fit = fit_psi0(k, target, lo_deg=80, hi_deg=100)
     assert not fit and "against its trend" in fit.message
+    # a range whose grid points are not 6-decimal numbers (the cache rounds its keys)
+    fit = fit_psi0(smooth, target, lo_deg=80.1234567891, hi_deg=99.987654321)
+    assert fit.psi0_deg == pytest.approx(89.7, abs=0.1)
 
 
 def test_fit_psi0_refuses_several_roots():
