@@ -187,7 +187,7 @@ def _check_junctions(ev, N):
 def _handler(args, out) -> dict:
     from .apss import apss_curvature
     from .io import ScanFormatError, clean_scan, load_scan, to_input_order
-    from .trust import MAX_SUPPORT_EXTENT, trusted_mask
+    from .trust import max_trusted_support, trusted_mask
 
     if args.w_mm is not None and args.N is None:
         raise InputError("--w-mm needs --N (Eq. 1 divides by (N+1) w)")
@@ -243,7 +243,7 @@ def _handler(args, out) -> dict:
     if failed > 0.5:
         warnings.append(f"the APSS fit failed at {100 * failed:.0f}% of the vertices (too few neighbours in "
                         "the support): try a larger --filter-scale")
-    elif np.median(curv.support) > MAX_SUPPORT_EXTENT * size:
+    elif np.median(curv.support) > max_trusted_support(scan.vertices):
         warnings.append(f"the support ({np.median(curv.support):.3g} mm) is more than half the surface's size: "
                         "the fit spans the whole object, no curvature is trusted (try a smaller --filter-scale)")
     elif frac < 0.5:

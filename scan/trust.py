@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["boundary_vertices", "boundary_distance", "trusted_mask", "TRUST_OFFSET"]
+__all__ = ["boundary_vertices", "boundary_distance", "max_trusted_support", "trusted_mask", "TRUST_OFFSET"]
 
 #: Largest tangential centroid offset (in units of the support) of a trusted vertex of a
 #: point cloud: interior vertices of the test patches stay below 0.02, vertices within h
@@ -109,6 +109,13 @@ def boundary_distance(points: np.ndarray, faces: np.ndarray, min_hole: float = 0
     return d
 
 
+def max_trusted_support(points: np.ndarray) -> float:
+    """Largest support (mm) trusted on this surface: ``MAX_SUPPORT_EXTENT`` x the points'
+    bounding-box diagonal."""
+    P = np.asarray(points, float)
+    return MAX_SUPPORT_EXTENT * float(np.linalg.norm(np.ptp(P, axis=0))) if len(P) else 0.0
+
+
 def trusted_mask(points: np.ndarray, faces: np.ndarray | None, curvature) -> np.ndarray:
     """Vertices whose APSS curvature is not biased by a boundary.
 
@@ -124,9 +131,7 @@ def trusted_mask(points: np.ndarray, faces: np.ndarray | None, curvature) -> np.
         False also where the curvature is NaN.
     """
     ok = np.isfinite(curvature.mean)
-    P = np.asarray(points, float)
-    diag = float(np.linalg.norm(np.ptp(P, axis=0))) if len(P) else 0.0
-    ok &= curvature.support <= MAX_SUPPORT_EXTENT * diag
+    ok &= curvature.support <= max_trusted_support(points)
     if faces is not None and len(faces):
         h = curvature.support
         return ok & (boundary_distance(points, faces, TRUST_MIN_HOLE * float(np.median(h))) >= h)
