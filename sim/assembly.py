@@ -24,7 +24,7 @@ vertex and carry half of their hinge energy.  Rigid motions are removed by fixin
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -101,6 +101,8 @@ class Model:
     _pattern: tuple
     bars: tuple | None = None
     crease_strain: float = 0.0
+    #: index arrays :func:`evaluate` needs at every call (:func:`_evaluation_index`)
+    _index: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n_dofs(self) -> int:
@@ -175,9 +177,33 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     keep[fixed] = 0.0
     Kb_free = (sp.diags(keep) @ Kb @ sp.diags(keep)).tocsr()
     bars = _crease_bars(mesh, E * t * 2.0 * S0, crease_strain) if crease_strain else None
-    pattern = _sparsity(mesh, h, fixed, None if plate is None else plate[0], None if bars is None else bars[0])
+    pattern = _sparsity(mesh, h, fixed, None if plate is None else plate[0], None if bars is None else bars[0],
+                        Kb_free)
+    index = _evaluation_index(mesh, creases, plate, bars)
     return Model(mesh, E, nu, t, B, float(k), G, area, creases, K, Kg, phi_c.astype(float),
-                 phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern, bars, float(crease_strain))
+                 phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern, bars, float(crease_strain), index)
+
+
+def _evaluation_index(mesh: Mesh, creases: np.ndarray, plate, bars) -> dict:
+    """The index arrays :func:`evaluate` needs at every call, computed once: crease hinge
+    nodes, their kinds, the global DOF of every element-gradient entry (in evaluate's
+    concatenation order).  Measured on the coarse N=13 l=60 model (219 DOFs, 2026-12-13):
+    recomputing them, the ghosts' empty kernel calls and the sparse sum with ``K_bend_free``
+    took over half of an order-2 evaluation's 340 us."""
+    h = mesh.hinges[creases]
+    kinds = mesh.hinge_kind[creases]
+    blocks = [_local_dofs(mesh.faces), _local_dofs(h), _local_dofs(mesh.ghosts)]
+    if plate is not None:
+        blocks.append(_local_dofs(plate[0]))
+    if bars is not None:
+        blocks.append(_local_dofs(bars[0]))
+    return {
+        "h": h, "central": kinds == CENTRAL, "bending": np.flatnonzero(kinds == BENDING),
+        "c": np.flatnonzero(kinds == CENTRAL), "t": np.flatnonzero(kinds == TRANSVERSE),
+        "g_central": mesh.ghost_kind == CENTRAL, "gc": np.flatnonzero(mesh.ghost_kind == CENTRAL),
+        "gt": np.flatnonzero(mesh.ghost_kind == TRANSVERSE),
+        "dofs": np.concatenate([b.ravel() for b in blocks]),
+    }
 
 
 def _crease_bars(mesh: Mesh, EA: float, eps: float):
@@ -217,7 +243,13 @@ def _local_dofs(nodes: np.ndarray) -> np.ndarray:
     return (3 * nodes[:, :, None] + np.arange(3)).reshape(len(nodes), 3 * nodes.shape[1])
 
 
-def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=None, bar_nodes=None):
+def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=None, bar_nodes=None,
+              constant=None):
+    """CSR pattern of the Hessian and where each element-matrix entry goes in its data.
+
+    ``constant``: a constant sparse matrix (``K_bend_free``) whose entries are added to the
+    data at every evaluation; returns (element targets, fixed-diagonal positions, column
+    indices, row pointers, nnz, the constant's targets, its values)."""
     ndof = 3 * mesh.n_vertices
     blocks = [_local_dofs(mesh.faces), _local_dofs(hinges), _local_dofs(mesh.ghosts)]
     if plate_nodes is not None:
@@ -229,8 +261,12 @@ def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=Non
     isfixed = np.zeros(ndof, bool)
     isfixed[fixed] = True
     keep = ~(isfixed[rows] | isfixed[cols])
-    rows = np.concatenate([rows[keep], fixed])
-    cols = np.concatenate([cols[keep], fixed])
+    C = sp.coo_matrix((ndof, ndof)) if constant is None else sp.coo_matrix(constant)
+    C.sum_duplicates()
+    on = (C.data != 0) & ~(isfixed[C.row] | isfixed[C.col])
+    crow, ccol, cval = C.row[on], C.col[on], C.data[on]
+    rows = np.concatenate([rows[keep], crow, fixed])
+    cols = np.concatenate([cols[keep], ccol, fixed])
     key = rows.astype(np.int64) * ndof + cols
     uniq, inv = np.unique(key, return_inverse=True)
     r = (uniq // ndof).astype(np.int32)
@@ -239,10 +275,11 @@ def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=Non
     np.add.at(indptr, r + 1, 1)
     indptr = np.cumsum(indptr)
     inv = inv.ravel()
+    nk, nc = int(keep.sum()), len(crow)
     # where each element-matrix entry goes in the CSR data (-1: a fixed row or column)
     target = np.full(len(keep), -1, np.int64)
-    target[keep] = inv[:int(keep.sum())]
-    return (target, inv[int(keep.sum()):], c, indptr, len(uniq))
+    target[keep] = inv[:nk]
+    return (target, inv[nk + nc:], c, indptr, len(uniq), inv[nk:nk + nc], cval.astype(float))
 
 
 def hinge_angles(model: Model, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -281,38 +318,39 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
         diagonal scaled to the mean diagonal), so that the Newton step keeps them fixed.
     """
     mesh = model.mesh
+    ix = model._index
     x = np.asarray(x, float).reshape(-1, 3)
     em, gm, Hm = membrane_energy(x, mesh.faces, model.G, model.area, model.E, model.nu, model.t, order)
-    h = mesh.hinges[model.creases]
-    kinds = mesh.hinge_kind[model.creases]
-    scale = np.where(kinds == CENTRAL, s_central, s_transverse)
+    h = ix["h"]
+    scale = np.where(ix["central"], s_central, s_transverse)
     dat = fold_angle_derivatives(x[h[:, 0]], x[h[:, 1]], x[h[:, 2]], x[h[:, 3]], hessian=order >= 2,
                                  gradient=order >= 1)
     eh, gh, Hh = hinge_energy(dat, model.K_hinge, scale * model.phi_c_hinge, order)
     g = mesh.ghosts
-    gscale = np.where(mesh.ghost_kind == CENTRAL, s_central, s_transverse)
-    datg = fold_angle_derivatives(x[g[:, 0]], x[g[:, 1]], x[g[:, 2]], _mirror(model, x[g[:, 2]]),
-                                  hessian=order >= 2, gradient=order >= 1)
-    eg, gg, Hg = hinge_energy(datg, model.K_ghost, gscale * model.phi_c_ghost, order)
+    if len(g):
+        gscale = np.where(ix["g_central"], s_central, s_transverse)
+        datg = fold_angle_derivatives(x[g[:, 0]], x[g[:, 1]], x[g[:, 2]], _mirror(model, x[g[:, 2]]),
+                                      hessian=order >= 2, gradient=order >= 1)
+        eg, gg, Hg = hinge_energy(datg, model.K_ghost, gscale * model.phi_c_ghost, order)
+    else:
+        eg, gg, Hg = np.zeros(0), np.zeros((0, 9)), np.zeros((0, 9, 9))
     xf = x.ravel()
-    Kx = model.K_bend @ xf
+    Kx = model.K_bend @ xf if model.K_bend.nnz else None
     if model.plate is not None:
         ep, gp, Hp = plate_energy(x, *model.plate, model.B, model.nu, order)
-        pdofs = _local_dofs(model.plate[0])
     else:
-        ep, gp, Hp, pdofs = np.zeros(0), np.zeros((0, 27)), np.zeros((0, 27, 27)), np.zeros((0, 27), int)
+        ep, gp, Hp = np.zeros(0), np.zeros((0, 27)), np.zeros((0, 27, 27))
     if model.bars is not None:
         bn, L0, EA, eps, bkind = model.bars
         rest = L0 * (1.0 + np.where(bkind == CENTRAL, s_central, s_transverse) * eps)
         eb, gb, Hb = bar_energy(x, bn, L0, EA, rest, order)
-        bdofs = _local_dofs(bn)
     else:
-        eb, gb, Hb, bdofs = np.zeros(0), np.zeros((0, 6)), np.zeros((0, 6, 6)), np.zeros((0, 6), int)
+        eb, gb, Hb = np.zeros(0), np.zeros((0, 6)), np.zeros((0, 6, 6))
     by_kind = {
         "membrane": float(em.sum()),
-        "bending": float(0.5 * xf @ Kx + eh[kinds == BENDING].sum() + ep.sum()),
-        "crease_central": float(eh[kinds == CENTRAL].sum() + eg[mesh.ghost_kind == CENTRAL].sum()),
-        "crease_transverse": float(eh[kinds == TRANSVERSE].sum() + eg[mesh.ghost_kind == TRANSVERSE].sum()),
+        "bending": float((0.5 * xf @ Kx if Kx is not None else 0.0) + eh[ix["bending"]].sum() + ep.sum()),
+        "crease_central": float(eh[ix["c"]].sum() + eg[ix["gc"]].sum()),
+        "crease_transverse": float(eh[ix["t"]].sum() + eg[ix["gt"]].sum()),
     }
     if model.bars is not None:
         by_kind["crease_stretch"] = float(eb.sum())
@@ -322,25 +360,24 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     ndof = 3 * mesh.n_vertices
     if len(g):
         gg = gg @ _P_GHOST
-    dofs = np.concatenate([_local_dofs(mesh.faces).ravel(), _local_dofs(h).ravel(), _local_dofs(g).ravel(),
-                           pdofs.ravel(), bdofs.ravel()])
-    grad = np.bincount(dofs, weights=np.concatenate([gm.ravel(), gh.ravel(), gg.ravel(), gp.ravel(),
-                                                     gb.ravel()]), minlength=ndof)
-    grad += Kx
+    grad = np.bincount(ix["dofs"], weights=np.concatenate([gm.ravel(), gh.ravel(), gg.ravel(), gp.ravel(),
+                                                           gb.ravel()]), minlength=ndof)
+    if Kx is not None:
+        grad += Kx
     grad[model.fixed] = 0.0
     if order == 1:
         return Evaluation(total, by_kind, grad, None)
-    if len(g):
-        Hg = np.einsum("ai,gab,bj->gij", _P_GHOST, Hg, _P_GHOST)
-    target, fixed_pos, cols, indptr, nnz = model._pattern
+    target, fixed_pos, cols, indptr, nnz, const_pos, const_val = model._pattern
     data = np.zeros(nnz)
     offset = 0
     for block in (Hm, Hh, Hg, Hp, Hb):
-        offset = scatter_add(data, target, np.ascontiguousarray(block, float).reshape(-1), offset)
+        if block.size:
+            if block is Hg:
+                block = np.einsum("ai,gab,bj->gij", _P_GHOST, Hg, _P_GHOST)
+            offset = scatter_add(data, target, np.ascontiguousarray(block, float).reshape(-1), offset)
     if len(model.fixed):
         # unit rows for the fixed DOFs, scaled like the rest of the matrix
         data[fixed_pos] = float(np.mean(np.abs(data))) or 1.0
+    data[const_pos] += const_val  # K_bend_free, a constant part of the pattern
     H = sp.csr_matrix((data, cols, indptr), shape=(ndof, ndof))
-    if model.K_bend_free.nnz:
-        H = H + model.K_bend_free
     return Evaluation(total, by_kind, grad, H)
