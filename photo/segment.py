@@ -87,8 +87,10 @@ def noise_sigma(grey: np.ndarray) -> float:
 
     Returns
     -------
-    float, same unit as ``grey``
+    float, same unit as ``grey``; nan for an image with no interior pixel (< 3 x 3).
     """
+    if grey.ndim != 2 or min(grey.shape) < 3:
+        return math.nan
     k = np.array([[1, -2, 1], [-2, 4, -2], [1, -2, 1]], np.float32)
     r = cv2.filter2D(grey.astype(np.float32), -1, k, borderType=cv2.BORDER_REFLECT)[1:-1, 1:-1]
     return float(math.sqrt(math.pi / 2) * np.mean(np.abs(r)) / 6.0)

@@ -124,6 +124,23 @@ def test_noise_image_exit_3(tmp_path, capsys):
     assert code == 3 and e.startswith("error:")
 
 
+@pytest.mark.parametrize("shape", [(1, 1), (2, 5), (8, 8)])
+def test_tiny_image_gets_only_its_error_line(tmp_path, capsys, shape):
+    """A 1 x 1 image printed two numpy RuntimeWarnings (the noise estimate's mean of an
+    empty interior) before its error line; with warnings as errors it became 'internal
+    error'."""
+    import warnings
+
+    p = tmp_path / "tiny.png"
+    cv2.imwrite(str(p), np.full(shape, 128, np.uint8))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code, o, e = _run([p, "--json"], capsys)
+    assert code == 3
+    assert e.strip().splitlines()[-1] == f"error: tiny.png: image of shape {shape} is too small to hold a sheet"
+    assert json.loads(o)["exit_code"] == 3
+
+
 def test_rotated_90_with_up_deg_and_tiff(photo_files, capsys, tmp_path):
     d, p, case, truth = photo_files
     img = cv2.imread(str(p), cv2.IMREAD_GRAYSCALE)
