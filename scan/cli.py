@@ -186,7 +186,7 @@ def _check_junctions(ev, N):
 
 def _handler(args, out) -> dict:
     from .apss import apss_curvature
-    from .io import ScanFormatError, clean_scan, load_scan, to_input_order
+    from .io import ScanFormatError, clean_scan, load_scan, to_input_order, wound_inward
     from .trust import max_trusted_support, trusted_mask
 
     if args.w_mm is not None and args.N is None:
@@ -222,6 +222,10 @@ def _handler(args, out) -> dict:
         warnings.append(f"the surface is {size:.3g} mm across: is the file in mm? (read as mm; a scan in "
                         f"metres would be {1000 * size:.3g} mm)" if size < PLAUSIBLE_SIZE_MM[0] else
                         f"the surface is {size:.3g} mm across: is the file in mm? (read as mm)")
+    if wound_inward(scan.vertices, scan.faces):
+        warnings.append("the closed surface's faces are wound inward (negative volume): normals and the "
+                        "sign of H follow the winding and point inside (a sphere reads H = -1/R); "
+                        "reverse the faces' order if that is not intended")
     n_removed = int((scan.input_to_clean < 0).sum())
     if n_removed:
         reasons = ", ".join(f"{k} {v}" for k, v in scan.removed.items() if v and k != "degenerate_faces")

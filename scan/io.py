@@ -20,6 +20,7 @@ __all__ = [
     "load_scan",
     "clean_scan",
     "vertex_normals",
+    "wound_inward",
     "estimate_normals",
     "to_input_order",
     "winding_inconsistency",
@@ -161,6 +162,42 @@ def _ply_counts(path: Path) -> dict:
         if len(parts) == 3 and parts[0] == "element" and parts[2].isdigit():
             counts[parts[1]] = int(parts[2])
     return counts
+
+
+def wound_inward(vertices: np.ndarray, faces: np.ndarray | None) -> bool:
+    """Whether a closed triangle mesh's faces are wound inward (negative enclosed volume).
+
+    Normals, and so the sign of H, follow the winding (as in MeshLab): a closed surface
+    wound inward reads H = -1/R on a sphere.  Only closed meshes (every edge shared by
+    exactly two faces, consistently oriented) are judged; an open scan has no inside.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float ndarray
+    faces : (m, 3) int ndarray or None
+
+    Returns
+    -------
+    bool
+    """
+    if faces is None or len(faces) < 4:
+        return False
+    F = np.asarray(faces, np.int64)
+    # directed edges: on a closed, consistently wound surface each appears once, and its
+    # reverse once
+    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    n = int(F.max()) + 1
+    key = np.sort(e[:, 0] * n + e[:, 1])
+    if np.any(key[1:] == key[:-1]):
+        return False
+    if not np.array_equal(key, np.sort(e[:, 1] * n + e[:, 0])):
+        return False
+    V = np.asarray(vertices, float)
+    V = V - V.mean(axis=0)  # about the centroid: no cancellation far from the origin
+    a, b, c = V[F[:, 0]].T, V[F[:, 1]].T, V[F[:, 2]].T
+    volume = float(np.sum(a[0] * (b[1] * c[2] - b[2] * c[1]) + a[1] * (b[2] * c[0] - b[0] * c[2])
+                          + a[2] * (b[0] * c[1] - b[1] * c[0]))) / 6.0
+    return volume < 0.0
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -201,3 +201,27 @@ def test_a_scan_in_metres_and_a_support_larger_than_the_surface_are_named(tmp_pa
     assert not any("smaller --filter-scale" in w for w in said)
     code, stdout, err = _run([str(p), "--json", "--curvature-only"], capsys)
     assert json.loads(stdout)["warnings"] == []
+
+
+def test_a_closed_surface_wound_inward_is_named(tmp_path, capsys):
+    """Outside check (2026-12-13): a sphere with its faces wound inward read H = -1/R without a
+    word (H follows the winding, as in MeshLab).  Now a warning says so; the outward sphere and
+    an open (hemisphere) patch wound either way get none."""
+    from scan.io import wound_inward
+
+    S = sphere(R=40.0, n=5000)
+    F_in = S.faces[:, ::-1]
+    assert not wound_inward(S.vertices, S.faces) and wound_inward(S.vertices, F_in)
+    # pose-invariant: the volume is taken about the centroid
+    assert wound_inward(S.vertices + 1000.0, F_in) and not wound_inward(S.vertices - 500.0, S.faces)
+    cap = S.faces[(S.vertices[S.faces][:, :, 2] > 0).all(axis=1)]
+    assert not wound_inward(S.vertices, cap) and not wound_inward(S.vertices, cap[:, ::-1])
+    for faces, inward in ((S.faces, False), (F_in, True)):
+        p = tmp_path / "s.ply"
+        trimesh.Trimesh(S.vertices, faces, process=False).export(p)
+        code, stdout, err = _run([str(p), "--json", "--curvature-only"], capsys)
+        d = json.loads(stdout)
+        assert code == 0, err
+        said = any("wound inward" in w for w in d["warnings"])
+        assert said == inward
+        assert math.copysign(1.0, d["curvature"]["median_H_per_mm"]) == (-1.0 if inward else 1.0)
