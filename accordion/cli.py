@@ -156,6 +156,7 @@ class OutputDir:
 
     def __init__(self, path: Path | None, inputs: Iterable = ()):
         self.root = None if path is None else Path(path)
+        self.started = time.perf_counter()  # the command's start: OutputDir is made first
         self._inputs = {self._key(p) for p in inputs}
         self._written: list[str] = []
         if self.root is not None:
@@ -265,6 +266,13 @@ class OutputDir:
         """Write a result object as JSON atomically."""
         return self.write_text(name, dumps(obj) + "\n")
 
+    def write_result(self, name: str, result: dict) -> Path | None:
+        """Write a command's JSON result with its ``elapsed_s`` (seconds since the command
+        started; kept as the value printed on stdout).  Until 2026-12-13 the files lacked the
+        key, which run() added only to stdout."""
+        result.setdefault("elapsed_s", time.perf_counter() - self.started)
+        return self.write_json(name, result)
+
     def write_with(self, name: str, writer: Callable[[Path], None], suffix: str | None = None) -> Path | None:
         """Let ``writer(tmp_path)`` write a file (e.g. matplotlib, open3d), then
         rename it into place atomically."""
@@ -346,6 +354,7 @@ def run(
     handler: Callable[[argparse.Namespace, OutputDir], dict],
     argv: Sequence[str] | None = None,
     inputs: Callable[[argparse.Namespace], Iterable] = lambda a: (),
+    resumable: bool = False,
 ) -> int:
     """Parse arguments, run a command, report per the conventions; return the exit code.
 
@@ -359,7 +368,10 @@ def run(
     argv : list of str, optional
     inputs : callable
         ``inputs(args)`` lists input paths that ``--out`` must never overwrite.
+    resumable : bool
+        The command resumes a stopped run (batches): a SIGTERM's error line says to rerun it.
     """
+    stopped = "terminated (SIGTERM)" + ("; rerun the same command to resume" if resumable else "")
     argv = list(sys.argv[1:] if argv is None else argv)
     want_json = "--json" in argv
     debug = "--debug" in argv
@@ -386,7 +398,7 @@ def run(
     except KeyboardInterrupt:
         return _fail("interrupted", 130, want_json)
     except _Terminated:
-        return _fail("terminated (SIGTERM); rerun the same command to resume", 128 + signal.SIGTERM, want_json)
+        return _fail(stopped, 128 + signal.SIGTERM, want_json)
     except MemoryError:
         return _fail("out of memory: try a smaller input or a coarser setting", EXIT_ANALYSIS, want_json)
     except Exception as exc:  # noqa: BLE001 - the contract forbids tracebacks
@@ -394,7 +406,7 @@ def run(
         if signalled is KeyboardInterrupt:
             return _fail("interrupted", 130, want_json)
         if signalled is _Terminated:
-            return _fail("terminated (SIGTERM); rerun the same command to resume", 128 + signal.SIGTERM,
+            return _fail(stopped, 128 + signal.SIGTERM,
                          want_json)
         if debug:
             raise

@@ -93,8 +93,12 @@ class CreaseMeasurement:
 
     @property
     def R_vertex(self) -> float | None:
-        """Radius of the circle through the vertices, or None."""
-        return None if self.vertex_fit is None or not self.vertex_fit else self.vertex_fit.radius
+        """Radius of the circle through the vertices, or None (also when the crease, or the
+        vertices, are straight within their uncertainty: a flat sheet gave 5e11 mm)."""
+        vf = self.vertex_fit
+        if vf is None or not vf or self.straight or vf.curvature_ci95[0] <= 0.0:
+            return None
+        return vf.radius
 
     @property
     def vertices_2d(self) -> np.ndarray:

@@ -122,7 +122,7 @@ def _handler(args, out) -> dict:
         from .plots import plot_crease_fit
 
         out.write_with("fit.png", lambda p: plot_crease_fit(m, p, title=str(args.points.name)))
-        out.write_json("result.json", result)
+        out.write_result("result.json", result)
     return result
 
 

@@ -463,7 +463,8 @@ class _SweepStore:
 def main(argv=None) -> int:
     """Entry point of ``compare-accordion``."""
     return run(_parser(), _handler, argv,
-               inputs=lambda a: [a.experiment, *([a.sim] if a.sim else []), *([a.scan_mesh] if a.scan_mesh else [])])
+               inputs=lambda a: [a.experiment, *([a.sim] if a.sim else []), *([a.scan_mesh] if a.scan_mesh else [])],
+               resumable=True)
 
 
 

@@ -173,4 +173,4 @@ def write_report(out, result: dict, exp: dict, sim, analysis, deviation=None) ->
     ]
     html = render_report(f"creaselab comparison: {result['experiment']}", sections, pics)
     out.write_text("report.html", html)
-    out.write_json("result.json", result)
+    out.write_result("result.json", result)

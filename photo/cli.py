@@ -120,7 +120,7 @@ def _handler(args, out) -> dict:
             msg = d.pop("error")
             out.write_json("result.json", {**d, "error": msg, "exit_code": 3})
             raise AnalysisError(f"{path.name}: {msg}", result=d)
-        out.write_json("result.json", d)
+        out.write_result("result.json", d)
         return d
     # Batch: one row per image; per-image files in a subfolder named after the image.
     results, rows, worst = [], [], 0
@@ -170,7 +170,7 @@ def _handler(args, out) -> dict:
 def main(argv=None) -> int:
     """Entry point of ``analyze-photo``."""
     return run(_parser(), _handler, argv,
-               inputs=lambda a: [*a.images, *([a.camera] if a.camera else [])])
+               inputs=lambda a: [*a.images, *([a.camera] if a.camera else [])], resumable=True)
 
 
 # ---------------------------------------------------------------- calibrate-camera

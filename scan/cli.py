@@ -371,7 +371,7 @@ def _handler(args, out) -> dict:
             p, scan.vertices, scan.faces, curv.mean, lim,
             crease=None if crease is None else crease.points,
             title=f"{args.mesh[0].name}: APSS mean curvature H"))
-        out.write_json("result.json", result)
+        out.write_result("result.json", result)
     return result
 
 

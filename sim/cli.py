@@ -21,6 +21,8 @@ from accordion.cli import (
 )
 from accordion.pattern import Pattern
 
+from .mesh import MeshTooLarge
+
 __all__ = ["main"]
 
 log = logging.getLogger("creaselab.sim")
@@ -91,15 +93,19 @@ def _auto(pattern, args, half):
     t0 = time.perf_counter()
     chain = []
     prev = None
+    stopped = None  # why the refinement ended before R converged, when it did not run out of levels
     for label, resolution, h_rel in AUTO_LEVELS:
         left = None if args.timeout is None else args.timeout - (time.perf_counter() - t0)
         if left is not None and left <= 0:
+            stopped = f"the --timeout of {args.timeout:g} s was spent before {label}"
             break
         h_mm = None if h_rel is None else h_rel * pattern.w
         res = simulate(pattern, resolution or "medium", h_mm=h_mm, timeout=left, **_simulate_kw(args, pattern, half))
         if not res.success:
             if prev is None:
                 return res, label, f"auto: {label} did not converge", h_mm, None
+            stopped = (f"{label} stopped at the --timeout of {args.timeout:g} s" if "timeout" in res.message
+                       else f"{label} did not converge ({res.message})")
             break
         R = measure_R(res)[0].R
         chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs)")
@@ -113,19 +119,40 @@ def _auto(pattern, args, half):
         prev = (res, label, h_mm, R)
     res, label, h_mm, R = prev
     why = (f"auto: R not converged to {100 * AUTO_RTOL:g}% within the meshes tried; reporting the finest "
-           f"({'; '.join(chain)})")
+           f"({'; '.join(chain)})" + (f"; {stopped}" if stopped else ""))
     warning = f"R is not converged under mesh refinement ({why[6:]})"
     if len(chain) > 1:
         warning = (f"R is not converged under mesh refinement: the last refinement ({last[1]} -> {label}) "
                    f"changed it by {100 * abs(R - last[3]) / abs(R):.2g}%, more than {100 * AUTO_RTOL:g}% "
                    f"({'; '.join(chain)}); without --holes the line-hinge model's R keeps rising with "
                    "refinement (docs/sim.md, 'Known limits')")
+    if stopped and len(chain) == 1:
+        warning = (f"R's convergence under mesh refinement was not checked: {stopped}; reporting {label} "
+                   f"({chain[0]})")
+    elif stopped:
+        warning += f"; the refinement ended early: {stopped}"
     return res, label, why, h_mm, warning
 
 
-def _handler(args, out) -> dict:
+OUTPUT_FILES = ("state.ply", "result.json", "shape.png", "state.vtu", "state.fold", "pattern.svg")
+
+
+def _solve(pattern, args, half):
+    """(SimResult, resolution label, reason, h_mm, warning or None) for the flags."""
     from .simulate import simulate
 
+    if args.h_mm is not None:
+        res = simulate(pattern, "medium", h_mm=args.h_mm, timeout=args.timeout, **_simulate_kw(args, pattern, half))
+        return res, "h", f"--h-mm {args.h_mm} given", args.h_mm, None
+    if args.resolution != "auto":
+        if args.holes and args.resolution == "coarse":
+            raise InputError("--holes needs a shell mesh: use --resolution medium/fine or --h-mm")
+        res = simulate(pattern, args.resolution, timeout=args.timeout, **_simulate_kw(args, pattern, half))
+        return res, args.resolution, "requested", None, None
+    return _auto(pattern, args, half)
+
+
+def _handler(args, out) -> dict:
     try:
         pattern = Pattern.from_mm_deg(args.N, args.l_mm, args.w_mm, args.t_mm, args.E_GPa, args.nu,
                                       args.psi0_deg, args.S0_mm)
@@ -134,18 +161,11 @@ def _handler(args, out) -> dict:
     if args.model == "half" and not pattern.symmetric_half:
         raise InputError(f"--model half needs an odd N (got N={pattern.N}); use --model full")
     half = {"auto": None, "half": True, "full": False}[args.model]
-    h_mm = args.h_mm
-    warning = None
-    if args.h_mm is not None:
-        resolution, reason = "h", f"--h-mm {args.h_mm} given"
-        res = simulate(pattern, "medium", h_mm=h_mm, timeout=args.timeout, **_simulate_kw(args, pattern, half))
-    elif args.resolution != "auto":
-        resolution, reason = args.resolution, "requested"
-        if args.holes and resolution == "coarse":
-            raise InputError("--holes needs a shell mesh: use --resolution medium/fine or --h-mm")
-        res = simulate(pattern, resolution, timeout=args.timeout, **_simulate_kw(args, pattern, half))
-    else:
-        res, resolution, reason, h_mm, warning = _auto(pattern, args, half)
+    out.check(OUTPUT_FILES)  # before the work: a file we may not replace is refused now
+    try:
+        res, resolution, reason, h_mm, warning = _solve(pattern, args, half)
+    except MeshTooLarge as exc:
+        raise InputError(f"{exc}; --h-mm sets the largest element, a third of it at the creases") from None
     if not res.success:
         raise AnalysisError(f"the solver did not converge ({res.message}, residual {res.residual_norm:.3g} N "
                             f"after {res.newton_iterations} Newton iterations); try --steps 10, a larger "
@@ -207,7 +227,7 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
 def _write_outputs(res, result: dict, out) -> None:
     if out.root is None:
         return
-    from .export import crease_svg, fold_dict, ply_bytes, write_shape_png, write_vtu
+    from .export import crease_assignment, crease_svg, fold_dict, ply_bytes, write_shape_png, write_vtu
     from .hinge import fold_angle
     from .mesh import _hinges
     from .observables import full_sheet, mean_curvature
@@ -215,7 +235,7 @@ def _write_outputs(res, result: dict, out) -> None:
     x, X, faces, source = full_sheet(res)
     H = mean_curvature(x, X, faces, res.mesh.inside[source])
     out.write_bytes("state.ply", ply_bytes(x, faces, H))
-    out.write_json("result.json", result)
+    out.write_result("result.json", result)
     title = (f"N={res.pattern.N} l={res.pattern.l:g} w={res.pattern.w:g} mm  R="
              f"{result['R_mm'] if result['R_mm'] is None else round(result['R_mm'], 2)} mm")
     out.write_with("shape.png", lambda path: write_shape_png(path, x, faces, H, title))
@@ -225,18 +245,18 @@ def _write_outputs(res, result: dict, out) -> None:
         log.warning("meshio not installed: state.vtu not written")
     hinges, boundary = _hinges(faces, len(x))
     phi = np.degrees(fold_angle(x[hinges[:, 0]], x[hinges[:, 1]], x[hinges[:, 2]], x[hinges[:, 3]]))
-    on_crease = ~(res.mesh.inside[source][hinges[:, 0]] | res.mesh.inside[source][hinges[:, 1]])
-    # an edge is a crease edge when both ends are crease/boundary vertices and it is folded
-    assign = ["F"] * len(hinges)
-    for e in np.flatnonzero(on_crease & (np.abs(phi) > 5.0)):
-        assign[e] = "V" if phi[e] > 0 else "M"
+    # M / V from the crease pattern (an edge on a crease line is a crease however little it
+    # folds; until 2026-12-13 it was one only when folded by > 5 deg, so a crease pattern
+    # at Psi0 = 176 deg had no creases), F for the faces' own edges
+    assign = crease_assignment(X, hinges[:, :2], res.pattern) + ["B"] * len(boundary)
     edges = np.vstack([hinges[:, :2], boundary[:, :2]])
-    assign += ["B"] * len(boundary)
-    flat = np.array(assign[: len(hinges)]) == "F"
-    fold = np.concatenate([np.where(flat, 0.0, phi), np.zeros(len(boundary))])
+    rest = 180.0 - res.pattern.psi0_deg
+    asg = np.asarray(assign)
+    target = np.select([asg == "M", asg == "V"], [-rest, rest], 0.0)
+    fold = np.concatenate([phi, np.zeros(len(boundary))])
     import json
 
-    out.write_text("state.fold", json.dumps(fold_dict(x, X, edges, assign, fold, faces)))
+    out.write_text("state.fold", json.dumps(fold_dict(x, X, edges, assign, fold, faces, target)))
     out.write_text("pattern.svg", crease_svg(res.pattern))
 
 

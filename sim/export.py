@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-__all__ = ["ply_bytes", "write_vtu", "fold_dict", "crease_svg", "write_shape_png"]
+__all__ = ["ply_bytes", "write_vtu", "crease_assignment", "fold_dict", "crease_svg", "write_shape_png"]
 
 
 def ply_bytes(x: np.ndarray, faces: np.ndarray, mean_curvature: np.ndarray) -> bytes:
@@ -34,8 +34,44 @@ def write_vtu(path, x: np.ndarray, faces: np.ndarray, mean_curvature: np.ndarray
         str(path), file_format="vtu")
 
 
+def crease_assignment(X: np.ndarray, edges: np.ndarray, pattern, tol: float | None = None) -> list:
+    """'M', 'V' or 'F' per edge from the crease pattern, not from the folded shape.
+
+    An edge whose two flat end points lie on a crease line of ``pattern``
+    (:meth:`accordion.pattern.Pattern.creases`) takes that crease's assignment, however
+    little it is folded; every other edge is a face edge ('F').
+
+    Parameters
+    ----------
+    X : (n, 2) or (n, 3) float ndarray, mm
+        Flat positions (the sheet in its plane, central crease on x = 0).
+    edges : (e, 2) int ndarray
+    pattern : accordion.pattern.Pattern
+    tol : float, mm, optional
+        Distance from a line that counts as on it (default 1e-6 max(l, w)).
+    """
+    X = np.asarray(X, float)[:, :2]
+    E = np.asarray(edges, int)
+    tol = 1e-6 * max(pattern.l, pattern.w) if tol is None else tol
+    a, b = X[E[:, 0]], X[E[:, 1]]
+    out = np.full(len(E), "F", dtype="<U1")
+    for c in pattern.creases():
+        p0, p1 = np.asarray(c.start, float), np.asarray(c.end, float)
+        d = p1 - p0
+        L = float(np.linalg.norm(d))
+        t = d / L
+        nrm = np.array([-t[1], t[0]])
+        on = np.ones(len(E), bool)
+        for q in (a, b):
+            u = (q - p0) @ t
+            on &= (np.abs((q - p0) @ nrm) <= tol) & (u >= -tol) & (u <= L + tol)
+        on &= np.linalg.norm(b - a, axis=1) > tol
+        out[on] = c.assignment
+    return out.tolist()
+
+
 def fold_dict(x: np.ndarray, X: np.ndarray, edges: np.ndarray, assignment: list, fold_deg: np.ndarray,
-              faces: np.ndarray) -> dict:
+              faces: np.ndarray, target_deg: np.ndarray | None = None) -> dict:
     """FOLD 1.2 object with the crease pattern (frame 0) and the folded form (frame 1).
 
     Parameters
@@ -46,9 +82,17 @@ def fold_dict(x: np.ndarray, X: np.ndarray, edges: np.ndarray, assignment: list,
     assignment : list of str
         'M', 'V', 'F' (flat, face edge) or 'B' (boundary) per edge.
     fold_deg : (e,) float ndarray
-        Fold angles, degrees, valley positive.
+        Fold angles of the folded form, degrees, valley positive (every edge: face edges
+        bend too); the folded frame carries them.
     faces : (m, 3) int ndarray
+    target_deg : (e,) float ndarray, optional
+        Fold angles of the crease pattern frame: the creases' rest fold angles, what a FOLD
+        simulator (Origami Simulator) folds towards (0 on face and boundary edges).
+        Default: ``fold_deg`` on M/V edges, 0 elsewhere.
     """
+    asg = np.asarray(assignment)
+    if target_deg is None:
+        target_deg = np.where(np.isin(asg, ["M", "V"]), fold_deg, 0.0)
     return {
         "file_spec": 1.2,
         "file_creator": "creaselab simulate-accordion",
@@ -58,13 +102,14 @@ def fold_dict(x: np.ndarray, X: np.ndarray, edges: np.ndarray, assignment: list,
         "vertices_coords": np.asarray(X)[:, :2].tolist(),
         "edges_vertices": np.asarray(edges).tolist(),
         "edges_assignment": list(assignment),
-        "edges_foldAngle": [round(float(v), 6) for v in fold_deg],
+        "edges_foldAngle": [round(float(v), 6) for v in target_deg],
         "faces_vertices": np.asarray(faces).tolist(),
         "file_frames": [{
             "frame_classes": ["foldedForm"],
             "frame_inherit": True,
             "frame_parent": 0,
             "vertices_coords": np.asarray(x).tolist(),
+            "edges_foldAngle": [round(float(v), 6) for v in fold_deg],
         }],
     }
 

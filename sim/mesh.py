@@ -28,6 +28,14 @@ __all__ = ["Mesh", "graded_nodes", "grid_mesh", "accordion_mesh", "resolution_si
 # Hinge kinds
 BENDING, CENTRAL, TRANSVERSE = 0, 1, 2
 RESOLUTIONS = ("coarse", "medium", "fine")
+#: most grid nodes a mesh may have (3 DOFs each): beyond it the sparse factorisation alone
+#: needs tens of GB; an element size that asks for more is refused before any allocation
+#: (an outside check gave --h-mm 1e-9 and got 'out of memory', exit 3)
+MAX_NODES = 2_000_000
+
+
+class MeshTooLarge(ValueError):
+    """The requested element size gives more than MAX_NODES nodes."""
 
 
 @dataclass(frozen=True)
@@ -129,6 +137,8 @@ def graded_nodes(a: float, b: float, h_min: float, h_max: float, growth: float =
     h = np.minimum(h_max, h_min + growth * d)
     phi = np.concatenate([[0.0], np.cumsum(0.5 * (1 / h[1:] + 1 / h[:-1]) * np.diff(s))])
     n = max(1, math.ceil(phi[-1] - 1e-9))
+    if n > MAX_NODES:
+        raise MeshTooLarge(f"an element size of {h_min:.3g} mm gives {n:.3g} elements along {b - a:.3g} mm")
     nodes = np.interp(np.linspace(0, phi[-1], n + 1), phi, s)
     nodes[0], nodes[-1] = a, b
     return nodes
@@ -316,6 +326,9 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
         yf = graded_nodes(0.0, w, h_min, h_max, growth)
         ys = np.concatenate([[0.0]] + [i * w + yf[1:] for i in range(n_faces_y)])
         ys[np.arange(0, len(ys), len(yf) - 1)] = w * np.arange(n_faces_y + 1)
+    if len(xs) * len(ys) > MAX_NODES:
+        raise MeshTooLarge(f"the mesh would have {len(xs) * len(ys):,} nodes (more than {MAX_NODES:,}): "
+                           "use a larger element size")
     mirror = n_faces_y * w if half else None
     centres = pattern.vertices() if holes else None
     return build_mesh(xs, ys, pattern, mirror, cells, centres, r_hole)

@@ -94,7 +94,7 @@ def _handler(args, out) -> dict:
 
 def main(argv=None) -> int:
     """Entry point of ``sweep-accordion``."""
-    return run(_parser(), _handler, argv, inputs=lambda a: [a.list] if a.list else [])
+    return run(_parser(), _handler, argv, inputs=lambda a: [a.list] if a.list else [], resumable=True)
 
 
 if __name__ == "__main__":

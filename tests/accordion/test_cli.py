@@ -127,3 +127,17 @@ def test_flags_are_not_abbreviated(crease_csv, capsys):
     """argparse would take --jso for --json, which run()'s literal check does not see."""
     assert main([str(crease_csv), "--jso"]) == 2
     assert capsys.readouterr().err.startswith("error: unrecognized arguments: --jso")
+
+
+@pytest.mark.parametrize("resumable", [False, True])
+def test_sigterm_says_resume_only_where_the_command_resumes(capsys, resumable):
+    """Outside check (2026-12-13): simulate-accordion said 'rerun the same command to
+    resume' on SIGTERM, but it cannot resume; only batches (photo, compare, sweep) do."""
+    from accordion import cli
+
+    def handler(args, out):
+        raise cli._Terminated()
+
+    assert cli.run(cli.make_parser("t", "t"), handler, [], resumable=resumable) == 143
+    line = capsys.readouterr().err.strip().splitlines()[-1]
+    assert line.startswith("error: terminated (SIGTERM)") and (("resume" in line) == resumable)

@@ -138,3 +138,106 @@ def test_auto_resolution_warns_when_R_is_not_converged(capsys, monkeypatch):
     d = json.loads(capsys.readouterr().out)
     assert "is converged" in d["resolution_reason"]
     assert not any("not converged" in w for w in d["warnings"])
+
+
+def _flat_dihedral(fold, frame):
+    """Fold angles (deg, valley positive) of every interior edge from a FOLD frame's own
+    coordinates (independent of sim.hinge): sign from the side the opposite vertex lies on."""
+    x = np.asarray(frame["vertices_coords"], float)
+    F = np.asarray(fold["faces_vertices"])
+    E = np.asarray(fold["edges_vertices"])
+    out = np.full(len(E), np.nan)
+    faces_of = {}
+    for f, tri in enumerate(F):
+        for k in range(3):
+            a, b = tri[k], tri[(k + 1) % 3]
+            faces_of.setdefault((a, b), f)
+    for e, (a, b) in enumerate(E):
+        fa, fb = faces_of.get((a, b)), faces_of.get((b, a))
+        if fa is None or fb is None:
+            continue
+        na = np.cross(x[F[fa][1]] - x[F[fa][0]], x[F[fa][2]] - x[F[fa][0]])
+        nb = np.cross(x[F[fb][1]] - x[F[fb][0]], x[F[fb][2]] - x[F[fb][0]])
+        na, nb = na / np.linalg.norm(na), nb / np.linalg.norm(nb)
+        ang = np.degrees(np.arccos(np.clip(na @ nb, -1, 1)))
+        opp = [v for v in F[fb] if v not in (a, b)][0]
+        out[e] = ang if (x[opp] - x[a]) @ na > 0 else -ang  # valley: the far face rises on na's side
+    return out
+
+
+def test_fold_assignment_follows_the_pattern_not_the_fold(tmp_path, capsys):
+    """Outside check (2026-12-13): an edge was M/V only when folded by > 5 deg, so at
+    Psi0 = 176 deg the FOLD file had no creases, and face edges bent by up to 121 deg were
+    written as flat (0 deg) in the folded frame.  Now every edge on a crease line carries the
+    pattern's M/V; the crease-pattern frame holds the rest fold angles (-/+ (180 - Psi0)),
+    the folded frame every edge's measured angle."""
+    out = tmp_path / "o"
+    argv = ["--N", "3", "--l-mm", "10", "--w-mm", "10", "--resolution", "coarse", "--psi0-deg", "176",
+            "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    capsys.readouterr()
+    fold = json.loads((out / "state.fold").read_text())
+    X = np.asarray(fold["vertices_coords"])
+    E = np.asarray(fold["edges_vertices"])
+    asg = np.asarray(fold["edges_assignment"])
+    central = (np.abs(X[E, 0]) < 1e-9).all(axis=1)
+    transverse = np.zeros(len(E), bool)
+    for i in (1, 2, 3):
+        transverse |= (np.abs(X[E, 1] - 10.0 * i) < 1e-9).all(axis=1)
+    assert np.all(asg[central] == "M") and np.all(np.isin(asg[transverse], ["M", "V"]))
+    assert np.all(~np.isin(asg[~(central | transverse)], ["M", "V"]))
+    assert central.sum() == 4 and transverse.sum() == 6  # coarse: one edge per face side
+    target = np.asarray(fold["edges_foldAngle"])
+    assert np.allclose(target[asg == "M"], -4.0) and np.allclose(target[asg == "V"], 4.0)
+    assert np.all(target[~np.isin(asg, ["M", "V"])] == 0.0)
+    folded = fold["file_frames"][0]
+    measured = np.asarray(folded["edges_foldAngle"])
+    mine = _flat_dihedral(fold, folded)
+    inner = np.isfinite(mine)
+    assert np.allclose(measured[inner], mine[inner], atol=1e-4)
+    assert np.all(measured[~inner] == 0.0) and np.all(asg[~inner] == "B")
+    assert np.abs(measured[asg == "F"]).max() > 0.5  # the faces bend: not written as flat
+    assert np.all(np.sign(measured[np.isin(asg, ["M", "V"])]) == np.where(asg[np.isin(asg, ["M", "V"])] == "V", 1, -1))
+
+
+def test_result_json_has_elapsed_and_foreign_files_are_refused_first(tmp_path, capsys):
+    """Outside check (2026-12-13): result.json lacked elapsed_s (only stdout had it), and a
+    foreign pattern.svg in --out was refused only after the simulation and five files."""
+    out = tmp_path / "o"
+    assert main(SMALL + ["--json", "--out", str(out)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert json.loads((out / "result.json").read_text())["elapsed_s"] == d["elapsed_s"] > 0
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "pattern.svg").write_text("x")
+    assert main(SMALL + ["--json", "--out", str(mine)]) == 2
+    assert "pattern.svg" in capsys.readouterr().err
+    assert sorted(p.name for p in mine.iterdir()) == ["pattern.svg"]
+
+
+def test_an_absurd_element_size_is_bad_input(capsys):
+    assert main(["--N", "3", "--l-mm", "10", "--w-mm", "10", "--h-mm", "1e-9", "--json"]) == 2
+    cap = capsys.readouterr()
+    assert "element" in cap.err.strip().splitlines()[-1] and json.loads(cap.out)["exit_code"] == 2
+
+
+def test_a_flat_sheet_has_no_radius_at_all(capsys):
+    """Outside check: at Psi0 = 180 deg R_mm was null but R_vertex_mm 5e11 mm."""
+    assert main(["--N", "3", "--l-mm", "10", "--w-mm", "10", "--resolution", "coarse", "--psi0-deg", "180",
+                 "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["R_mm"] is None and d["R_vertex_mm"] is None
+
+
+def test_auto_names_a_timeout_that_ended_the_refinement(monkeypatch, capsys):
+    """Outside check (2026-12-13): --resolution auto with --timeout reported the coarser
+    level as 'not converged within the meshes tried' without a word of the timeout.  The
+    second level here (h = w/40, ~100k DOFs) cannot finish within the timeout."""
+    import sim.cli as cli
+
+    monkeypatch.setattr(cli, "AUTO_LEVELS", (("h=w/1.5", None, 1 / 1.5), ("h=w/40", None, 1 / 40)))
+    assert main(["--N", "3", "--l-mm", "10", "--w-mm", "10", "--timeout", "8", "--json", "--quiet"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["resolution"] == "h=w/1.5"
+    assert "--timeout" in d["resolution_reason"]
+    assert any("not checked" in w and "--timeout of 8 s" in w for w in d["warnings"])
