@@ -218,9 +218,12 @@ def apss_curvature(
         Run APSS only at one vertex per voxel of ``eval_spacing`` x the median support
         and interpolate the others (inverse-distance weights over the 6 nearest evaluated
         vertices).  The curvature map cannot resolve details finer than the support, so
-        0.2-0.25 evaluates ~1/5 of the vertices of an s = 10 map at a measured accuracy
-        cost below the noise (``docs/scan_accuracy.md``).  Default: every vertex (as
-        MeshLab).
+        0.2-0.25 evaluates ~1/5 of the vertices of an s = 10 map of a smooth surface at a
+        measured accuracy cost below the noise (``docs/scan_accuracy.md``).  Vertices whose
+        evaluated neighbours' H differ by more than ``REFINE_SPREAD`` x the 95th percentile
+        of |H| and by more than ``REFINE_LOCAL`` x their largest |H| (a crease's ridge, not
+        noise) are evaluated too: 63-86% of the vertices of generated accordion scans,
+        none extra on a noisy sphere or torus.  Default: every vertex (as MeshLab).
 
     Returns
     -------
@@ -273,14 +276,7 @@ def apss_curvature(
     grid = _grid(P, h, 2 if np.median(h) > FINE_CELLS_ABOVE * np.median(r) else 1)
     inv = np.empty(n, dtype=np.int64)
     inv[grid.order] = np.arange(n)
-    q = np.sort(inv[where_idx])  # query in cell order for locality
-    out = _k.apss_all(
-        _k.point_table(P, Nn, h, grid.order), r[grid.order], grid.starts, grid.dims, grid.lo, grid.cell,
-        grid.reach, grid.hcell, q,
-        grid.capacity, float(tol), int(max_iterations), float(beta), MIN_NEIGHBOURS,
-    )
-    Hq, Kq, k1q, k2q, nq, yq, nnb, off, iters = out
-    idx = grid.order[q]
+    table = _k.point_table(P, Nn, h, grid.order)
     mean = np.full(n, np.nan)
     gauss = np.full(n, np.nan)
     K1 = np.full(n, np.nan)
@@ -290,11 +286,43 @@ def apss_curvature(
     nn = np.zeros(n, dtype=np.int64)
     co = np.full(n, np.nan)
     it = np.zeros(n, dtype=np.int64)
-    mean[idx], gauss[idx], K1[idx], K2[idx] = Hq, Kq, k1q, k2q
-    normal[idx], proj[idx], nn[idx], co[idx], it[idx] = nq, yq, nnb, off, iters
+
+    def run_at(vertices):
+        q = np.sort(inv[vertices])  # query in cell order for locality
+        out = _k.apss_all(
+            table, r[grid.order], grid.starts, grid.dims, grid.lo, grid.cell,
+            grid.reach, grid.hcell, q,
+            grid.capacity, float(tol), int(max_iterations), float(beta), MIN_NEIGHBOURS,
+        )
+        Hq, Kq, k1q, k2q, nq, yq, nnb, off, iters = out
+        idx = grid.order[q]
+        mean[idx], gauss[idx], K1[idx], K2[idx] = Hq, Kq, k1q, k2q
+        normal[idx], proj[idx], nn[idx], co[idx], it[idx] = nq, yq, nnb, off, iters
+
+    run_at(where_idx)
     rest = where & ~evaluate
     if rest.any():
-        _interpolate(P, evaluate & np.isfinite(mean), rest, (mean, gauss, K1, K2, co), normal, nn)
+        spread = _interpolate(P, evaluate & np.isfinite(mean), rest, mean, (K1, K2, co), normal, nn)
+        # where the evaluated neighbours disagree (a crease's ridge of H, a boundary), the
+        # interpolation is no estimate: evaluate those vertices too (an outside check,
+        # 2026-12-13, found the interpolated map of an accordion scan 3e-3 1/mm off in the
+        # median, 1.7e-2 at the 95th percentile, against p95 |H| = 0.14)
+        ok = np.isfinite(mean) & evaluate
+        scale = float(np.percentile(np.abs(mean[ok]), 95)) if ok.any() else 0.0
+        # ... and by more than half their largest |H|: not where they differ by H's noise (a
+        # sphere with 0.5% noise: 0.17 -> 0.36 of the vertices evaluated on the first
+        # criterion alone, for no gain: the interpolation averages that noise)
+        spread, peak = spread
+        limit = np.maximum(REFINE_SPREAD * scale, REFINE_LOCAL * peak)
+        steep = np.flatnonzero(rest)[spread > limit] if scale > 0 else np.zeros(0, np.int64)
+        if len(steep):
+            run_at(steep.astype(np.int64))
+            evaluate = evaluate.copy()
+            evaluate[steep] = True
+        interp = rest & ~evaluate
+        # H and K from the interpolated principal curvatures, so that K = k1 k2 and H^2 >= K
+        mean[interp] = 0.5 * (K1[interp] + K2[interp])
+        gauss[interp] = K1[interp] * K2[interp]
     return Curvature(mean, gauss, K1, K2, normal, proj, h, nn, co, it, fs, evaluate)
 
 
@@ -318,6 +346,12 @@ class _Grid:
 #: for 1 / 2 / 3 cells per radius): s = 2: 0.20 / 0.24 / 0.40, s = 5: 0.27 / 0.27 / 0.31,
 #: s = 7: 0.35 / 0.38 / 0.39, s = 10: 0.56 / 0.53 / 0.54, s = 14: 1.07 / 0.87 / 0.89.
 FINE_CELLS_ABOVE = 8.0
+
+#: With ``eval_spacing``: a vertex whose evaluated neighbours' H spread by more than this
+#: fraction of the 95th percentile of |H| is evaluated rather than interpolated.
+REFINE_SPREAD = 0.1
+#: ... and by more than this fraction of their largest |H| (noise is a smaller fraction).
+REFINE_LOCAL = 0.5
 
 
 def _grid(P: np.ndarray, h: np.ndarray, split: int = 1) -> _Grid:
@@ -348,12 +382,14 @@ def _voxel_representatives(P: np.ndarray, voxel: float) -> np.ndarray:
     return m
 
 
-def _interpolate(P, src, dst, scalars, normal, nn, k=6):
-    """Inverse-distance interpolation of per-vertex values from src to dst vertices."""
+def _interpolate(P, src, dst, H, scalars, normal, nn, k=6):
+    """Inverse-distance interpolation of per-vertex values from src to dst vertices; returns,
+    per dst vertex, the spread (max - min) of ``H`` over its k source vertices and their
+    largest |H|."""
     si = np.flatnonzero(src)
     di = np.flatnonzero(dst)
     if len(si) == 0:
-        return
+        return np.zeros(len(di)), np.zeros(len(di))
     k = min(k, len(si))
     S = P[si]
     order, starts, dims, lo, cell = _cells(S, _knn_cell(S, k))
@@ -366,3 +402,5 @@ def _interpolate(P, src, dst, scalars, normal, nn, k=6):
     nrm = np.einsum("ij,ijk->ik", w, normal[si][j])
     normal[di] = nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
     nn[di] = nn[si][j[:, 0]]
+    Hs = H[si][j]
+    return Hs.max(axis=1) - Hs.min(axis=1), np.abs(Hs).max(axis=1)

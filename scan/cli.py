@@ -39,7 +39,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-spacing", type=positive_float, default=0.25, metavar="F",
                    help="run APSS at one vertex per voxel of F supports and interpolate the rest (0.25)")
     p.add_argument("--every-vertex", action="store_true",
-                   help="run APSS at every vertex, as MeshLab does (slower, same accuracy)")
+                   help="run APSS at every vertex, as MeshLab does (slower; by default it runs at one vertex "
+                        "per --eval-spacing voxel and wherever the map is steep, and interpolates the rest: "
+                        "within a few %% of p95 |H| on creased scans, docs/scan_accuracy.md)")
     p.add_argument("--curvature-only", action="store_true",
                    help="curvature map only, no crease (for surfaces that are not accordions)")
     add_pattern_args(p)

@@ -257,3 +257,32 @@ def test_a_support_larger_than_the_surface_trusts_nothing():
     t10 = trusted_mask(V, F, c10)
     assert t10.mean() > 0.5
     assert np.median(np.abs(c10.mean[t10] - 1 / 30)) < 1e-3
+
+
+def test_eval_spacing_evaluates_where_the_map_is_steep(monkeypatch):
+    """With eval_spacing, vertices whose evaluated neighbours disagree (a crease's ridge of H)
+    are evaluated, not interpolated.  Outside check (2026-12-13): on an accordion scan the
+    interpolated map was 3e-3 1/mm off the every-vertex one in the median and 1.7e-2 at the
+    95th percentile (p95 |H| 0.14), and K != k1 k2 (H^2 < K at 242 vertices).  Measured now on
+    this scan: the 95th percentile of |dH| 3.4% of p95 |H| (11.9% before), K = k1 k2 and
+    H = (k1 + k2) / 2 everywhere; on a smooth sphere no extra vertex is evaluated."""
+    import scan.apss
+    from scan.io import vertex_normals
+    from scan.synthetic import accordion_scan
+
+    A = accordion_scan(rng=np.random.default_rng(3))
+    V, Nn = A.vertices, vertex_normals(A.vertices, A.faces)
+    ref = apss_curvature(V, Nn, filter_scale=10)
+    fast = apss_curvature(V, Nn, filter_scale=10, eval_spacing=0.25)
+    ok = np.isfinite(ref.mean) & np.isfinite(fast.mean)
+    scale = np.percentile(np.abs(ref.mean[ok]), 95)
+    assert np.percentile(np.abs(fast.mean - ref.mean)[ok], 95) < 0.06 * scale
+    f = np.isfinite(fast.mean)
+    assert np.allclose(fast.gaussian[f], fast.k1[f] * fast.k2[f], rtol=1e-9, atol=1e-15)
+    assert np.allclose(fast.mean[f], 0.5 * (fast.k1[f] + fast.k2[f]), rtol=1e-9, atol=1e-15)
+    assert 0.2 < fast.evaluated.mean() < 1.0  # more than the voxel representatives, not all
+    S = sphere(R=40.0, n=20000)
+    a = apss_curvature(S.vertices, S.normals, filter_scale=10, eval_spacing=0.25)
+    monkeypatch.setattr(scan.apss, "REFINE_SPREAD", np.inf)
+    b = apss_curvature(S.vertices, S.normals, filter_scale=10, eval_spacing=0.25)
+    assert a.evaluated.sum() == b.evaluated.sum()
