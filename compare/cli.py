@@ -85,10 +85,15 @@ def load_pattern_metadata(exp_path: Path) -> dict | None:
     return None
 
 
-def _pattern(args) -> Pattern:
+def _pattern(args, sim_params: dict | None = None) -> Pattern:
+    """The pattern from the flags, else from a <name>.pattern.json beside the experiment, else
+    from the --sim result's params (an outside check, 2026-12-13, was asked for the flags
+    with a --sim result that holds N, l and w)."""
     meta = {}
     if args.N is None or args.l_mm is None or args.w_mm is None:
         meta = load_pattern_metadata(args.experiment) or {}
+        if None in (meta.get("N"), meta.get("l_mm"), meta.get("w_mm")) and sim_params:
+            meta = {k: sim_params[k] for k in ("N", "l_mm", "w_mm", "t_mm") if _finite(sim_params.get(k))}
     N = args.N if args.N is not None else meta.get("N")
     l_mm = args.l_mm if args.l_mm is not None else meta.get("l_mm")
     w_mm = args.w_mm if args.w_mm is not None else meta.get("w_mm")
@@ -313,13 +318,14 @@ def _single(args, out) -> dict:
     from .figures import REPORT_FILES
 
     out.check(REPORT_FILES)  # before any work: no half report beside a refusal
-    pattern = _pattern(args)
+    sim_json = _load_sim(args.sim) if args.sim is not None else None
+    params = sim_json.get("params") if sim_json is not None and isinstance(sim_json.get("params"), dict) else None
+    pattern = _pattern(args, params)
     kind, exp, analysis = _experiment(args, pattern)
     if exp.get("R_mm") is None:
         raise AnalysisError("the experiment has no R in mm (no scale): give --px-per-mm, --checkerboard or the "
                             "pattern")
     if args.sim is not None:
-        sim_json = _load_sim(args.sim)
         pattern = _check_sim_pattern(args, pattern, sim_json)
         sim = load_simulation(args.sim, sim_json)
     else:
@@ -331,6 +337,11 @@ def _single(args, out) -> dict:
     result = {"experiment": str(args.experiment), "experiment_kind": kind, "pattern": pattern.to_dict(),
               "simulation_resolution": sim.summary.get("resolution")}
     result["warnings"] = _pattern_warnings(kind, exp, pattern)
+    if sim.summary.get("resolution") == "coarse":
+        # outside check (2026-12-13): R_ratio 3.0 against a coarse simulation, no word
+        result["warnings"].append("the simulation is the coarse bar-and-hinge model, a quick look: its R is far "
+                                  "from the shell model's (N=13 l=60 w=14.3: 31-41 mm against 96-97 mm at medium, "
+                                  "docs/sim.md); compare with --resolution medium or a --sim of your own")
     result.update(compare_numbers(exp, sim.summary))
     result["alignment_rms_mm"] = None
     result["crease_alignment"] = align_photo(exp, sim.crease, args.similarity) if kind == "photo" else None

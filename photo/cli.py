@@ -115,6 +115,9 @@ def _handler(args, out) -> dict:
             raise InputError(str(exc)) from None
     if len(args.images) == 1:
         path = args.images[0]
+        # before any file is written (outside check, 2026-12-13: a foreign result.json was
+        # refused after overlay.png and profile.png had been written beside it)
+        out.check(["overlay.png", "profile.png", "result.json"])
         d = _analyze_one(path, opts, cam, out, "")
         if "error" in d:
             msg = d.pop("error")
@@ -125,8 +128,11 @@ def _handler(args, out) -> dict:
     # Batch: one row per image; per-image files in a subfolder named after the image.
     results, rows, worst = [], [], 0
     stems = [p.stem for p in args.images]
+    prefixes = [f"{p.stem}_" if stems.count(p.stem) == 1 else f"{i:03d}_{p.stem}_" for i, p in enumerate(args.images)]
+    out.check(["results.csv", "results.json"] + [f"{q}{n}" for q in prefixes
+                                                   for n in ("overlay.png", "profile.png", "result.json")])
     for i, path in enumerate(args.images):
-        prefix = f"{path.stem}_" if stems.count(path.stem) == 1 else f"{i:03d}_{path.stem}_"
+        prefix = prefixes[i]
         key = run_key(path, opts, None if cam is None else cam.to_dict())
         done = out.resumable(f"{prefix}result.json", key)
         if done is not None:

@@ -134,6 +134,9 @@ def _auto(pattern, args, half):
     return res, label, why, h_mm, warning
 
 
+#: most transverse creases simulate-accordion takes (N = 200 at coarse runs > 12 min)
+MAX_N = 500
+
 OUTPUT_FILES = ("state.ply", "result.json", "shape.png", "state.vtu", "state.fold", "pattern.svg")
 
 
@@ -158,6 +161,11 @@ def _handler(args, out) -> dict:
                                       args.psi0_deg, args.S0_mm)
     except ValueError as exc:
         raise InputError(str(exc)) from None
+    if pattern.N > MAX_N:
+        # outside check (2026-12-13): --N 100000 was still building its model after 120 s,
+        # outside the --timeout, which covers the folding only
+        raise InputError(f"--N {pattern.N}: more than {MAX_N} transverse creases is beyond what this simulator "
+                         "can fold (the paper's patterns have N <= 19)")
     if args.model == "half" and not pattern.symmetric_half:
         raise InputError(f"--model half needs an odd N (got N={pattern.N}); use --model full")
     half = {"auto": None, "half": True, "full": False}[args.model]

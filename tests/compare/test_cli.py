@@ -72,7 +72,15 @@ def test_pattern_from_metadata_file_and_errors(sim_and_photo, capsys, tmp_path):
     o, e = capsys.readouterr()
     assert code == 0, e
     (d / "sim_photo.pattern.json").unlink()
-    assert main([str(p), "--sim", str(simjson)]) == 2  # no pattern
+    assert main([str(p)]) == 2  # no pattern at all
+    capsys.readouterr()
+    # outside check (2026-12-13): the pattern was asked for although the --sim result holds it
+    assert main([str(p), "--px-per-mm", str(ppm), "--sim", str(simjson), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert (r["pattern"]["N"], r["pattern"]["l_mm"], r["pattern"]["w_mm"]) == (7, 80.0, 14.3)
+    # ... and a coarse simulation was compared without a word
+    assert r["simulation_resolution"] == "coarse"
+    assert any("coarse bar-and-hinge model" in w for w in r["warnings"])
     assert main([str(tmp_path / "missing.png"), "--N", "5", "--l-mm", "20", "--w-mm", "14"]) == 2
     bad = tmp_path / "bad.json"
     bad.write_text("{}")
@@ -180,7 +188,8 @@ def test_a_simulation_of_another_pattern_is_refused_and_a_vertex_mismatch_named(
     assert "Psi0" in json.loads(capsys.readouterr().out)["error"]
     assert main(base + ["--N", "7", "--l-mm", "80", "--w-mm", "14.3"]) == 0  # the simulation's own Psi0
     r = json.loads(capsys.readouterr().out)
-    assert r["pattern"]["psi0_deg"] == pytest.approx(90.0) and r["warnings"] == []
+    assert r["pattern"]["psi0_deg"] == pytest.approx(90.0)
+    assert [w for w in r["warnings"] if "coarse bar-and-hinge" not in w] == []  # the sim here is coarse
     exp = json.loads(f.read_text())
     exp["vertices_px"] = exp["vertices_px"][:5]
     f.write_text(json.dumps(exp))

@@ -170,3 +170,16 @@ def test_a_checkerboard_count_opencv_cannot_take_exits_2(photo_files, capsys):
     d, p, case, truth = photo_files
     code, out, err = _run([p, "--checkerboard", "99999999999x4:8", "--json"], capsys)
     assert code == 2 and "inner corners" in json.loads(out)["error"]
+
+
+def test_a_foreign_result_json_is_refused_before_any_file_is_written(photo_files, capsys, tmp_path):
+    """Outside check (2026-12-13): exit 2 'result.json exists and was not written by
+    creaselab', but overlay.png, profile.png and the manifest were already in the folder."""
+    _, p, case, _ = photo_files
+    d = tmp_path / "d"
+    d.mkdir()
+    (d / "result.json").write_text("{}")
+    code, o, e = _run([p, "--N", case.N, "--w-mm", case.w_mm, "--out", d, "--json"], capsys)
+    assert code == 2 and "result.json" in e
+    assert sorted(x.name for x in d.iterdir()) == ["result.json"]
+    assert (d / "result.json").read_text() == "{}"

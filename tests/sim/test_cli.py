@@ -75,6 +75,7 @@ def test_fold_export_signs(run_out):
 
 
 @pytest.mark.parametrize("argv", [["--N", "0", "--l-mm", "20", "--w-mm", "10"],
+                                  ["--N", "100000", "--l-mm", "10", "--w-mm", "10"],
                                   ["--N", "3", "--l-mm", "20", "--w-mm", "10", "--psi0-deg", "200"],
                                   ["--N", "4", "--l-mm", "20", "--w-mm", "10", "--model", "half"],
                                   ["--l-mm", "20", "--w-mm", "10"]])
