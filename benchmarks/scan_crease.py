@@ -3,9 +3,9 @@
 Two generators (``scan.synthetic``):
 
 * ``scan_of_state``: the flat sheet on a 0.6 mm grid mapped through a simulated
-  equilibrium state (``compare.simulation.run_simulation`` at h = w/1.5), noise 0.1 mm,
-  3 holes, 0.5% outliers, random pose.  Truth: the simulated central crease and the R the
-  shared measurement gives on it.
+  equilibrium state of three geometries (``compare.simulation.run_simulation`` at
+  h = w/1.5), noise 0.1 mm, 3 holes, 0.5% outliers, random pose.  Truth: the simulated
+  central crease and the R the shared measurement gives on it.
 * ``accordion_scan``: idealised geometry (sharp ridge on a circular arc, planar flanks),
   four parameter sets as in ``tests/scan/test_crease.py``.
 
@@ -41,9 +41,12 @@ from scan.synthetic import accordion_scan, scan_of_state
 
 OUT = Path(__file__).resolve().parent / "results"
 
-STATES = [  # (N, l, w, Psi0): two geometries
+STATES = [  # (N, l, w, Psi0)
     (5, 30.0, 14.3, 120.0),
     (7, 25.0, 10.0, 100.0),
+    # added 2026-12-13 as a validation geometry after the crease's end handling had been
+    # tuned on the two above (docs/scan_accuracy.md, "The ends, and a validation set")
+    (9, 40.0, 12.0, 90.0),
 ]
 IDEAL = [
     {},
