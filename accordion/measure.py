@@ -180,7 +180,8 @@ def measure_crease(
         Arc length (input units) over which the errors of neighbouring points are
         correlated: a smoothed or resampled curve holds fewer independent points than
         points.  The curvature's standard error (and so both intervals) is widened by
-        sqrt(n x correlation_length / length), at least 1.  Default: independent points.
+        sqrt(n x correlation_length / length), at least 1; the turning angles' standard errors
+        likewise.  Default: independent points.
 
     Returns
     -------
@@ -228,6 +229,7 @@ def measure_crease(
     fit = fit_circle(U, robust=robust, seed=seed)
     if not fit:
         return CreaseMeasurement(False, f"circle fit failed: {fit.message}", fit, plane=plane, points_2d=U)
+    factor = 1.0
     if correlation_length:
         length = float(np.linalg.norm(np.diff(U, axis=0), axis=1).sum())
         if length > 0:
@@ -255,7 +257,10 @@ def measure_crease(
             left = np.array([-chord[1], chord[0]])
             orient = 1.0 if left @ t2 >= 0 else -1.0
             theta = orient * seg.turning_angles
-            theta_std = seg.turning_angle_std
+            # the same correlated points: the standard errors of the pieces' directions widen
+            # alike (outside check, 2026-12-13: scan turning angles 7.8-10.7 deg for a true
+            # 9.56 reported +-0.07-0.1 deg)
+            theta_std = seg.turning_angle_std * factor
             if len(seg.vertices) >= 3:
                 vfit = fit_circle(seg.vertices)
     lo_c, hi_c = curv_ci

@@ -93,3 +93,22 @@ def test_correlated_points_widen_the_interval_not_the_estimate():
     assert fixed.curvature == pytest.approx(naive.curvature, rel=1e-12)
     assert width(naive) < 0.6 * width(ref)
     assert width(fixed) == pytest.approx(width(ref), rel=0.35)
+
+
+def test_correlated_points_widen_the_turning_angles_errors_too():
+    """Outside check (2026-12-13): a scan's turning angles scattered 7.8-10.7 deg about the
+    true 9.56 with standard errors of 0.07-0.1 deg: the crease points are smoothed and
+    resampled, and only the curvature's error was widened for that.  The turning angles'
+    errors are now widened by the same factor, the angles themselves unchanged."""
+    from accordion.polyline import resample
+
+    c = kinked_crease(9, 20.0, 0.1, noise=0.2, rng=np.random.default_rng(4))
+    Q = resample(c.points, 10 * len(c.points))
+    step = float(np.linalg.norm(np.diff(c.points, axis=0), axis=1).mean())
+    naive = measure_crease(Q, N=9, w=20.0)
+    fixed = measure_crease(Q, N=9, w=20.0, correlation_length=step)
+    assert np.allclose(fixed.turning_angles, naive.turning_angles, rtol=0, atol=1e-12)
+    L = float(np.linalg.norm(np.diff(fixed.points_2d, axis=0), axis=1).sum())
+    factor = math.sqrt(len(Q) * step / L)
+    assert factor > 2.5
+    assert np.allclose(fixed.turning_angle_std, factor * naive.turning_angle_std, rtol=1e-9)
