@@ -89,6 +89,13 @@ class Curvature:
     evaluated : (n,) bool ndarray
         Where APSS itself ran; elsewhere (with ``eval_spacing``) the values are
         interpolated from the nearest evaluated vertices.
+    tracing : Curvature or None
+        With ``eval_spacing``: the map evaluated at the voxel representatives only and
+        interpolated everywhere else (the map before the steep vertices are evaluated), on
+        which analyze-scan's crease tracer and trust mask were measured and tuned; None
+        otherwise.  Tracing the crease on the refined map was measured and not adopted:
+        R of one of five simulated N=5 l=70 w=10 scans 5.2% off without a refusal (all five
+        refused on this map), ``docs/scan_accuracy.md``.
     """
 
     mean: np.ndarray
@@ -103,6 +110,7 @@ class Curvature:
     iterations: np.ndarray
     filter_scale: float | None
     evaluated: np.ndarray
+    tracing: Curvature | None = None
 
     @property
     def mean_meshlab(self) -> np.ndarray:
@@ -301,8 +309,11 @@ def apss_curvature(
 
     run_at(where_idx)
     rest = where & ~evaluate
+    tracing = None
     if rest.any():
-        spread = _interpolate(P, evaluate & np.isfinite(mean), rest, mean, (K1, K2, co), normal, nn)
+        spread = _interpolate(P, evaluate & np.isfinite(mean), rest, mean, (mean, gauss, K1, K2, co), normal, nn)
+        tracing = Curvature(mean.copy(), gauss.copy(), K1.copy(), K2.copy(), normal.copy(), proj.copy(), h,
+                            nn.copy(), co.copy(), it.copy(), fs, evaluate.copy())
         # where the evaluated neighbours disagree (a crease's ridge of H, a boundary), the
         # interpolation is no estimate: evaluate those vertices too (an outside check,
         # 2026-12-13, found the interpolated map of an accordion scan 3e-3 1/mm off in the
@@ -323,7 +334,7 @@ def apss_curvature(
         # H and K from the interpolated principal curvatures, so that K = k1 k2 and H^2 >= K
         mean[interp] = 0.5 * (K1[interp] + K2[interp])
         gauss[interp] = K1[interp] * K2[interp]
-    return Curvature(mean, gauss, K1, K2, normal, proj, h, nn, co, it, fs, evaluate)
+    return Curvature(mean, gauss, K1, K2, normal, proj, h, nn, co, it, fs, evaluate, tracing)
 
 
 @dataclass(frozen=True)

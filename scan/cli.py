@@ -240,7 +240,11 @@ def _handler(args, out) -> dict:
         raise InputError(f"cannot compute the curvature: {exc}") from None
     # fused scans: each part's open edges lie inside the other parts' surface, so mesh
     # boundaries say nothing there; use the point-cloud (centroid offset) criterion
-    trusted = trusted_mask(scan.vertices, scan.faces if len(args.mesh) == 1 else None, curv)
+    # the crease tracer and the trust mask read the map as measured when they were tuned
+    # (voxel representatives, interpolated elsewhere: scan.apss.Curvature.tracing); the
+    # refined map is the one reported and written
+    tmap = curv.tracing if curv.tracing is not None else curv
+    trusted = trusted_mask(scan.vertices, scan.faces if len(args.mesh) == 1 else None, tmap)
     n_valid = int(np.isfinite(curv.mean).sum())
     if n_valid == 0:
         raise AnalysisError("the APSS fit failed everywhere; try a larger --filter-scale")
@@ -309,7 +313,7 @@ def _handler(args, out) -> dict:
             measured.append((ct.points, ev))
             return ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N
 
-        crease = extract_crease(scan.vertices, curv.mean, curv.normal, curv.support, trusted=trusted,
+        crease = extract_crease(scan.vertices, tmap.mean, tmap.normal, tmap.support, trusted=trusted,
                                 expected_length=L, validate=is_central if L is not None else None)
         if not crease:
             raise AnalysisError(f"no trustworthy central crease: {crease.message}; "

@@ -79,7 +79,7 @@ def test_analyze_scan_of_a_simulated_state_is_near_or_refuses(state, tmp_path, c
     assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
     d = cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0]
     assert np.median(d) < 0.15
-    assert d.max() < 1.5
+    assert d.max() < 1.0
     # the regime, measured on the scan as on the simulation (accordion.regime): the same
     # one, and the twist contrast near the simulation's own (measured: 1.65, 1.67, 1.65
     # for seeds 1-3 against 1.76; the free edges have too few tips at N = 5 to tilt)
@@ -126,9 +126,8 @@ def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_pa
 
 
 @pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states a few crease points next to "
-                   "the junctions and the sheet's ends still stray beyond 0.3 mm (benchmarks/results/scan_crease.md, "
-                   "2026-12-13: within 0.3 mm on 7/10 scans of this state, worst 0.58 mm; 9/10 of the N=7 w=10 "
-                   "state, worst 0.34 mm; 4/8 of the N=9 l=40 w=12 state, worst 0.62 mm)")
+                   "the junctions still stray beyond 0.3 mm (benchmarks/results/scan_crease.md: within 0.3 mm on "
+                   "7/10 scans of this state, worst 0.36 mm; 8/10 of the N=7 w=10 state, worst 0.57 mm)")
 def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path, capsys):
     from scipy.spatial import cKDTree
 
@@ -164,11 +163,8 @@ def test_long_faced_state_is_traced_into_its_end_faces(long_state, tmp_path, cap
     support (instead of two points a section step apart), kept its points past a failed
     section, and dropped apexes pulled onto a transverse crease, the crease stopped at the
     first junction: seed 1 printed R 7.5% high (81% of (N+1) w traced), seed 3 either
-    hooked onto the end face or was refused (a hook onto a facet ridge: points 13.7 mm off).
-    Measured since the curvature map is evaluated, not interpolated, where its evaluated
-    neighbours disagree (scan.apss.REFINE_SPREAD, 2026-12-13): R +0.45% and +0.03%, the crease
-    99.7% and 99.5% of (N+1) w, worst points 0.64 and 1.24 mm (seed 3: its first point, the
-    straight continuation to the sheet's end; 0.49 and 0.55 mm before, R +0.03% and +0.54%)."""
+    hooked onto the end face or was refused.  Measured now: R +0.03% and +0.35%, the
+    crease 99.6% and 99.3% of (N+1) w."""
     A, code, r = _analyze_long(long_state, tmp_path, capsys, seed)
     assert code == 0, r.get("error")
     assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
@@ -178,24 +174,17 @@ def test_long_faced_state_is_traced_into_its_end_faces(long_state, tmp_path, cap
 
     d = cKDTree(densify(A.crease, 50)).query(P)[0]
     assert np.median(d) < 0.15
-    assert d.max() < 1.5
+    assert d.max() < 1.0
 
 
 def test_a_head_that_turns_onto_a_facet_ridge_is_not_taken(long_state, tmp_path, capsys, monkeypatch):
     """Seed 3 of the long state: without the two-support turn limit the crease's head
     follows a sharp facet ridge of the end face from the first junction (each one-support
     chord turning by 22-25 deg, 50 deg over two supports; points up to 13.7 mm off, R 4.3%
-    high) and passes every other check; with it the next candidate is taken.  The facet ridge
-    came from the curvature map interpolated across the junction: since such vertices are
-    evaluated (scan.apss.REFINE_SPREAD) none of seeds 1-12 hooks even without the limit
-    (measured 2026-12-13: R within 0.77%), so the map is interpolated everywhere here, as
-    before, to keep the limit tested."""
-    import scan.apss
+    high) and passes every other check; with it the next candidate is taken (the test
+    above)."""
     import scan.crease
 
-    monkeypatch.setattr(scan.apss, "REFINE_SPREAD", np.inf)
-    A, code, r = _analyze_long(long_state, tmp_path, capsys, 3)
-    assert code == 0 and abs(r["R_mm"] / A.R - 1) < 0.02  # the limit on: the hook is not taken
     monkeypatch.setattr(scan.crease, "MAX_FINISHED_TURN2_DEG", np.inf)
     A, code, r = _analyze_long(long_state, tmp_path, capsys, 3)
     assert code == 0
