@@ -199,7 +199,8 @@ def analyze_photo(grey: np.ndarray, options: PhotoOptions = PhotoOptions()) -> P
                                  board=board, noise=noise, timings=tim)
     if ppm is None and N is not None and options.w_mm is not None:
         ppm, source = trace.length_px / ((N + 1) * options.w_mm), "pattern-length"
-        warn.append("scale from the pattern's central-crease length (N+1) w measured along the crease")
+        warn.append("scale from the pattern's central-crease length (N+1) w measured along the crease (a few % "
+                    "uncertain on noisy edges, not in R_mm_ci95; docs/photo.md)")
     if N is not None and m.segmentation is not None:
         th = np.abs(m.turning_angles)
         weak = th < 3 * m.turning_angle_std
