@@ -34,12 +34,12 @@ def write_vtu(path, x: np.ndarray, faces: np.ndarray, mean_curvature: np.ndarray
         str(path), file_format="vtu")
 
 
-def crease_assignment(X: np.ndarray, edges: np.ndarray, pattern, tol: float | None = None) -> list:
+def crease_assignment(X: np.ndarray, edges: np.ndarray, pattern) -> list:
     """'M', 'V' or 'F' per edge from the crease pattern, not from the folded shape.
 
-    An edge whose two flat end points lie on a crease line of ``pattern``
-    (:meth:`accordion.pattern.Pattern.creases`) takes that crease's assignment, however
-    little it is folded; every other edge is a face edge ('F').
+    An edge whose two flat end points lie on a crease line of ``pattern`` takes that
+    crease's assignment, however little it is folded (the mesh's own classification,
+    :func:`sim.mesh._classify`); every other edge is a face edge ('F').
 
     Parameters
     ----------
@@ -47,27 +47,11 @@ def crease_assignment(X: np.ndarray, edges: np.ndarray, pattern, tol: float | No
         Flat positions (the sheet in its plane, central crease on x = 0).
     edges : (e, 2) int ndarray
     pattern : accordion.pattern.Pattern
-    tol : float, mm, optional
-        Distance from a line that counts as on it (default 1e-6 max(l, w)).
     """
-    X = np.asarray(X, float)[:, :2]
-    E = np.asarray(edges, int)
-    tol = 1e-6 * max(pattern.l, pattern.w) if tol is None else tol
-    a, b = X[E[:, 0]], X[E[:, 1]]
-    out = np.full(len(E), "F", dtype="<U1")
-    for c in pattern.creases():
-        p0, p1 = np.asarray(c.start, float), np.asarray(c.end, float)
-        d = p1 - p0
-        L = float(np.linalg.norm(d))
-        t = d / L
-        nrm = np.array([-t[1], t[0]])
-        on = np.ones(len(E), bool)
-        for q in (a, b):
-            u = (q - p0) @ t
-            on &= (np.abs((q - p0) @ nrm) <= tol) & (u >= -tol) & (u <= L + tol)
-        on &= np.linalg.norm(b - a, axis=1) > tol
-        out[on] = c.assignment
-    return out.tolist()
+    from .mesh import BENDING, _classify
+
+    kind, sign, _ = _classify(np.asarray(X, float), np.asarray(edges, int), pattern)
+    return np.where(kind == BENDING, "F", np.where(sign > 0, "M", "V")).tolist()
 
 
 def fold_dict(x: np.ndarray, X: np.ndarray, edges: np.ndarray, assignment: list, fold_deg: np.ndarray,
