@@ -183,14 +183,9 @@ def wound_inward(vertices: np.ndarray, faces: np.ndarray | None) -> bool:
     if faces is None or len(faces) < 4:
         return False
     F = np.asarray(faces, np.int64)
-    # directed edges: on a closed, consistently wound surface each appears once, and its
-    # reverse once
-    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    n = int(F.max()) + 1
-    key = np.sort(e[:, 0] * n + e[:, 1])
-    if np.any(key[1:] == key[:-1]):
-        return False
-    if not np.array_equal(key, np.sort(e[:, 1] * n + e[:, 0])):
+    # closed: every edge in two faces; consistently wound: each runs it once either way
+    cnt, dcnt = _edge_counts(F, int(F.max()) + 1)
+    if not (np.all(cnt == 2) and np.all(dcnt == 1)):
         return False
     V = np.asarray(vertices, float)
     V = V - V.mean(axis=0)  # about the centroid: no cancellation far from the origin
@@ -245,17 +240,21 @@ def winding_inconsistency(faces: np.ndarray, n: int) -> float:
     -------
     float
     """
-    F = np.asarray(faces, np.int64)
-    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    directed = E[:, 0] * n + E[:, 1]
-    und = np.sort(E, axis=1)
-    key = und[:, 0] * n + und[:, 1]
-    _, cnt = np.unique(key, return_counts=True)
+    cnt, dcnt = _edge_counts(faces, n)
     interior = int((cnt == 2).sum())
     if interior == 0:
         return 0.0
-    _, dcnt = np.unique(directed, return_counts=True)
     return float((dcnt > 1).sum()) / interior
+
+
+def _edge_counts(faces: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """How many faces use each undirected edge, and each directed edge (face order)."""
+    F = np.asarray(faces, np.int64)
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    und = np.sort(E, axis=1)
+    _, cnt = np.unique(und[:, 0] * n + und[:, 1], return_counts=True)
+    _, dcnt = np.unique(E[:, 0] * n + E[:, 1], return_counts=True)
+    return cnt, dcnt
 
 
 def _knn(P, k, workers=-1):
