@@ -63,6 +63,10 @@ def _options(args):
                         checkerboard=board, up=(math.cos(a), -math.sin(a)), polarity=args.polarity)
 
 
+#: the files one analysed image writes (with a prefix per image in a batch)
+IMAGE_FILES = ("overlay.png", "profile.png", "result.json")
+
+
 def _analyze_one(path: Path, opts, cam, out, prefix: str) -> dict:
     from .analyze import analyze_photo
     from .camera import undistort
@@ -117,7 +121,7 @@ def _handler(args, out) -> dict:
         path = args.images[0]
         # before any file is written (outside check, 2026-12-13: a foreign result.json was
         # refused after overlay.png and profile.png had been written beside it)
-        out.check(["overlay.png", "profile.png", "result.json"])
+        out.check(IMAGE_FILES)
         d = _analyze_one(path, opts, cam, out, "")
         if "error" in d:
             msg = d.pop("error")
@@ -130,7 +134,7 @@ def _handler(args, out) -> dict:
     stems = [p.stem for p in args.images]
     prefixes = [f"{p.stem}_" if stems.count(p.stem) == 1 else f"{i:03d}_{p.stem}_" for i, p in enumerate(args.images)]
     out.check(["results.csv", "results.json"] + [f"{q}{n}" for q in prefixes
-                                                   for n in ("overlay.png", "profile.png", "result.json")])
+                                                   for n in IMAGE_FILES])
     for i, path in enumerate(args.images):
         prefix = prefixes[i]
         key = run_key(path, opts, None if cam is None else cam.to_dict())
