@@ -311,7 +311,8 @@ def apss_curvature(
     rest = where & ~evaluate
     tracing = None
     if rest.any():
-        spread = _interpolate(P, evaluate & np.isfinite(mean), rest, mean, (mean, gauss, K1, K2, co), normal, nn)
+        spread, peak = _interpolate(P, evaluate & np.isfinite(mean), rest, mean, (mean, gauss, K1, K2, co),
+                                    normal, nn)
         tracing = Curvature(mean.copy(), gauss.copy(), K1.copy(), K2.copy(), normal.copy(), proj.copy(), h,
                             nn.copy(), co.copy(), it.copy(), fs, evaluate.copy())
         # where the evaluated neighbours disagree (a crease's ridge of H, a boundary), the
@@ -323,7 +324,6 @@ def apss_curvature(
         # ... and by more than half their largest |H|: not where they differ by H's noise (a
         # sphere with 0.5% noise: 0.17 -> 0.36 of the vertices evaluated on the first
         # criterion alone, for no gain: the interpolation averages that noise)
-        spread, peak = spread
         limit = np.maximum(REFINE_SPREAD * scale, REFINE_LOCAL * peak)
         steep = np.flatnonzero(rest)[spread > limit] if scale > 0 else np.zeros(0, np.int64)
         if len(steep):
