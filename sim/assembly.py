@@ -192,11 +192,7 @@ def _evaluation_index(mesh: Mesh, creases: np.ndarray, plate, bars) -> dict:
     took over half of an order-2 evaluation's 340 us."""
     h = mesh.hinges[creases]
     kinds = mesh.hinge_kind[creases]
-    blocks = [_local_dofs(mesh.faces), _local_dofs(h), _local_dofs(mesh.ghosts)]
-    if plate is not None:
-        blocks.append(_local_dofs(plate[0]))
-    if bars is not None:
-        blocks.append(_local_dofs(bars[0]))
+    blocks = _dof_blocks(mesh, h, None if plate is None else plate[0], None if bars is None else bars[0])
     return {
         "h": h, "central": kinds == CENTRAL, "bending": np.flatnonzero(kinds == BENDING),
         "c": np.flatnonzero(kinds == CENTRAL), "t": np.flatnonzero(kinds == TRANSVERSE),
@@ -243,6 +239,17 @@ def _local_dofs(nodes: np.ndarray) -> np.ndarray:
     return (3 * nodes[:, :, None] + np.arange(3)).reshape(len(nodes), 3 * nodes.shape[1])
 
 
+def _dof_blocks(mesh: Mesh, hinges: np.ndarray, plate_nodes=None, bar_nodes=None) -> list:
+    """Global DOFs of each element's local DOFs, by element kind, in the order evaluate()
+    concatenates them: faces, crease hinges, mirror hinges, plate stencils, bars."""
+    blocks = [_local_dofs(mesh.faces), _local_dofs(hinges), _local_dofs(mesh.ghosts)]
+    if plate_nodes is not None:
+        blocks.append(_local_dofs(plate_nodes))
+    if bar_nodes is not None:
+        blocks.append(_local_dofs(bar_nodes))
+    return blocks
+
+
 def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=None, bar_nodes=None,
               constant=None):
     """CSR pattern of the Hessian and where each element-matrix entry goes in its data.
@@ -251,11 +258,7 @@ def _sparsity(mesh: Mesh, hinges: np.ndarray, fixed: np.ndarray, plate_nodes=Non
     data at every evaluation; returns (element targets, fixed-diagonal positions, column
     indices, row pointers, nnz, the constant's targets, its values)."""
     ndof = 3 * mesh.n_vertices
-    blocks = [_local_dofs(mesh.faces), _local_dofs(hinges), _local_dofs(mesh.ghosts)]
-    if plate_nodes is not None:
-        blocks.append(_local_dofs(plate_nodes))
-    if bar_nodes is not None:
-        blocks.append(_local_dofs(bar_nodes))
+    blocks = _dof_blocks(mesh, hinges, plate_nodes, bar_nodes)
     rows = np.concatenate([np.repeat(d, d.shape[1], axis=1).ravel() for d in blocks])
     cols = np.concatenate([np.tile(d, (1, d.shape[1])).ravel() for d in blocks])
     isfixed = np.zeros(ndof, bool)
@@ -367,14 +370,13 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     grad[model.fixed] = 0.0
     if order == 1:
         return Evaluation(total, by_kind, grad, None)
+    if len(g):
+        Hg = np.einsum("ai,gab,bj->gij", _P_GHOST, Hg, _P_GHOST)
     target, fixed_pos, cols, indptr, nnz, const_pos, const_val = model._pattern
     data = np.zeros(nnz)
     offset = 0
     for block in (Hm, Hh, Hg, Hp, Hb):
-        if block.size:
-            if block is Hg:
-                block = np.einsum("ai,gab,bj->gij", _P_GHOST, Hg, _P_GHOST)
-            offset = scatter_add(data, target, np.ascontiguousarray(block, float).reshape(-1), offset)
+        offset = scatter_add(data, target, np.ascontiguousarray(block, float).reshape(-1), offset)
     if len(model.fixed):
         # unit rows for the fixed DOFs, scaled like the rest of the matrix
         data[fixed_pos] = float(np.mean(np.abs(data))) or 1.0
