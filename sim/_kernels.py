@@ -1,6 +1,6 @@
 """numba kernel of :mod:`sim.plate`: energy, gradient and exact Hessian of the grid plate stencils.
 
-The stencil energy depends on the 3m node coordinates (m = 9 on the grid) only through five vectors that are
+The stencil energy depends on the 27 node coordinates only through five vectors that are
 linear in them, z = (X_u, X_v, X_uu, X_vv, X_uv) (15 numbers, ``coef`` rows 0-4), so
 
     grad_x = C^T grad_z,   hess_x = C^T hess_z C,   C = coef (x) I_3.
@@ -15,7 +15,7 @@ where d^2 s_q/dz^2 has three parts: J^T F_q J in (X_u, X_v) with J = dm/d(X_u, X
 [-[X_v]x, [X_u]x] and F_q = d^2(a_q . m/|m|)/dm^2 = -(a_q n^T + n a_q^T + (a_q . n)(I - 3 n n^T)) / |m|^2;
 the bilinear term y_q . (dX_u x dX_v); and (I - n n^T) J / |m| between a_q and (X_u, X_v).
 This is the same closed form as sim.plate's dual-number path (which differentiates the
-gradient numerically in 3m directions); the tests check both against finite differences.
+gradient numerically in 27 directions); the tests check both against finite differences.
 """
 
 from __future__ import annotations
@@ -66,16 +66,13 @@ def _combine(x, nodes, C, out):
 
 @nb.njit(cache=True, parallel=True)
 def plate_kernel(x, nodes, coef, area, B, nu, order):
-    """Energy (k,), gradient (k, 3m) and Hessian (k, 3m, 3m) of every stencil of m nodes
-    (m = 9 on the grid, sim.plate.plate_stencils; more for sim.plate.fitted_stencils).
+    """Energy (k,), gradient (k, 27) and Hessian (k, 27, 27) of every stencil.
 
     ``order`` 0 fills only the energy, 1 also the gradient, 2 all three (the unused arrays
     are returned with zero size).
     """
     k = nodes.shape[0]
-    m_n = nodes.shape[1]
-    w3 = 3 * m_n
-    energy, grad, hess = _outputs(k, w3, order)
+    energy, grad, hess = _outputs(k, 27, order)
     for s in nb.prange(k):
         z = np.zeros((5, 3))
         _combine(x, nodes[s], coef[s], z)
@@ -115,8 +112,8 @@ def plate_kernel(x, nodes, coef, area, B, nu, order):
         for q in range(3):
             for i in range(15):
                 gz[i] += w[q] * G[q, i]
-        gx = np.zeros(w3)
-        for j in range(m_n):
+        gx = np.zeros(27)
+        for j in range(9):
             for p in range(5):
                 c = coef[s, p, j]
                 if c != 0.0:
@@ -183,21 +180,21 @@ def plate_kernel(x, nodes, coef, area, B, nu, order):
                     Hz[6 + 3 * q + i, i2] += v
                     Hz[i2, 6 + 3 * q + i] += v
         # hess_x = C^T Hz C
-        T = np.zeros((15, w3))
-        for j2 in range(m_n):
+        T = np.zeros((15, 27))
+        for j2 in range(9):
             for p2 in range(5):
                 c = coef[s, p2, j2]
                 if c != 0.0:
                     for i in range(15):
                         for d in range(3):
                             T[i, 3 * j2 + d] += c * Hz[i, 3 * p2 + d]
-        Hx = np.zeros((w3, w3))
-        for j in range(m_n):
+        Hx = np.zeros((27, 27))
+        for j in range(9):
             for p in range(5):
                 c = coef[s, p, j]
                 if c != 0.0:
                     for d in range(3):
-                        for col in range(w3):
+                        for col in range(27):
                             Hx[3 * j + d, col] += c * T[3 * p + d, col]
         hess[s] = Hx
     return energy, grad, hess

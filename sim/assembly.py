@@ -35,7 +35,7 @@ from .crease_bars import bar_energy
 from .hinge import fold_angle_derivatives, hinge_energy
 from .membrane import membrane_energy, rest_shape
 from .mesh import BENDING, CENTRAL, TRANSVERSE, Mesh
-from .plate import fitted_stencils, plate_energy, plate_stencils
+from .plate import plate_energy, plate_stencils
 
 __all__ = ["Model", "Evaluation", "build_model", "evaluate", "hinge_angles"]
 
@@ -167,8 +167,8 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     phi_c = -mesh.hinge_sign[creases] * fold
     phi_cg = -mesh.ghost_sign * fold
     fixed = np.asarray(fixed, int)
-    if mesh.cells in ("diagonal", "unstructured"):
-        plate = plate_stencils(mesh) if mesh.cells == "diagonal" else fitted_stencils(mesh)
+    if mesh.cells == "diagonal":
+        plate = plate_stencils(mesh)
         Kb = sp.csr_matrix((3 * mesh.n_vertices, 3 * mesh.n_vertices))
     else:
         plate = None
@@ -225,11 +225,8 @@ def _boundary_face_hinges(mesh: Mesh) -> np.ndarray:
     K = B |e|^2 / (A1 + A2) (Grinspun et al. 2003; with (K/2) phi^2 this weight stores
     (B/2) c^2 on a cylinder across a right-triangle grid, research/simulators.md).  This
     stiffens a one-element strip along the free edges, an O(h) error that vanishes under
-    refinement.  Unstructured meshes need none: their fitted stencils cover the boundary
-    nodes (sim.plate.fitted_stencils).
+    refinement.
     """
-    if mesh.cells == "unstructured":
-        return np.zeros(0, int)
     free = ~mesh.inside.copy()
     free[mesh.hinges[mesh.hinge_kind != BENDING, :2].ravel()] = False
     free[mesh.ghosts[:, :2].ravel()] = False

@@ -38,24 +38,18 @@ def rigid_constraints(mesh: Mesh, l: float) -> np.ndarray:
     """
     X = mesh.vertices
     used = mesh.in_faces
-    edge = mesh.line_nodes(x=l)  # the free edge x = l, by increasing y
-
-    def on_edge(y):
-        return int(edge[np.argmin(np.abs(X[edge, 1] - y))])
-
+    il = int(np.argmin(np.abs(mesh.xs - l)))
     if mesh.mirror_y is not None:
+        jm = len(mesh.ys) - 1
         on = np.flatnonzero((np.abs(X[:, 1] - mesh.mirror_y) < 1e-9) & used)
         a = int(on[np.argmin(np.abs(X[on, 0]))])  # the vertex, or the hole's edge
-        fixed = [3 * on + 1, [3 * a, 3 * a + 2], [3 * on_edge(mesh.mirror_y) + 2]]
+        fixed = [3 * on + 1, [3 * a, 3 * a + 2], [3 * mesh.corner(il, jm) + 2]]
     else:
-        # the grid line nearest the middle (grid), the middle itself (unstructured)
-        y_mid = 0.5 * float(np.max(X[:, 1]))
-        if len(mesh.ys):
-            y_mid = float(mesh.ys[int(np.argmin(np.abs(mesh.ys - y_mid)))])
+        jc = int(np.argmin(np.abs(mesh.ys - 0.5 * mesh.ys[-1])))
         col = np.flatnonzero((np.abs(X[:, 0]) < 1e-9) & used)
-        col = col[np.argsort(np.abs(X[col, 1] - y_mid), kind="stable")]
+        col = col[np.argsort(np.abs(X[col, 1] - mesh.ys[jc]))]
         a, c = int(col[0]), int(col[1])
-        b = on_edge(X[a, 1])
+        b = mesh.corner(il, int(np.argmin(np.abs(mesh.ys - X[a, 1]))))
         fixed = [[3 * a, 3 * a + 1, 3 * a + 2], [3 * b + 1, 3 * b + 2], [3 * c + 2]]
     orphans = np.flatnonzero(~used)  # grid nodes inside holes: no stiffness, keep them still
     fixed.append((3 * orphans[:, None] + np.arange(3)).ravel())

@@ -68,13 +68,10 @@ class Mesh:
     inside : (n,) bool ndarray
         Vertices inside a face: neither on a crease line nor on the boundary.
     cells : str
-        'crossed' or 'diagonal' (see :func:`grid_mesh`), or 'unstructured'
-        (:func:`sim.unstructured.tri_mesh`; ``xs``, ``ys`` are then empty).
+        'crossed' or 'diagonal' (see :func:`grid_mesh`).
     used : (n,) bool ndarray or None
         Nodes that belong to a triangle; None when all do.  Grid nodes inside the holes at
         the vertices keep their index (so that ``corner`` stays valid) but no triangle.
-    face_region : (m,) int ndarray or None
-        Unstructured meshes: the pattern face each triangle lies in (side * rows + row).
     """
 
     vertices: np.ndarray
@@ -93,27 +90,6 @@ class Mesh:
     inside: np.ndarray
     cells: str = "crossed"
     used: np.ndarray | None = None
-    face_region: np.ndarray | None = None
-
-    @property
-    def h_min(self) -> float:
-        """Smallest element size, mm: the smallest grid spacing along y on a grid, the
-        shortest edge of an unstructured mesh."""
-        if self.cells == "unstructured":
-            e = self.vertices[self.faces[:, [1, 2, 0]]] - self.vertices[self.faces]
-            return float(np.min(np.linalg.norm(e, axis=2)))
-        return float(np.min(np.diff(self.ys)))
-
-    def line_nodes(self, x: float | None = None, y: float | None = None) -> np.ndarray:
-        """Nodes that belong to a triangle and lie on the line x = const or y = const (exactly,
-        to 1e-9 of the sheet's size), ordered by the other coordinate."""
-        X = self.vertices
-        tol = 1e-9 * float(np.max(np.abs(X[:, :2])))
-        if (x is None) == (y is None):
-            raise ValueError("give exactly one of x, y")
-        axis, value = (0, x) if x is not None else (1, y)
-        on = np.flatnonzero((np.abs(X[:, axis] - value) <= tol) & self.in_faces)
-        return on[np.argsort(X[on, 1 - axis])]
 
     @property
     def in_faces(self) -> np.ndarray:
@@ -292,12 +268,6 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
         d = np.min(np.linalg.norm(cen[:, None, :] - np.asarray(holes)[None, :, :], axis=2), axis=1)
         faces = faces[d >= hole_radius]
         used = np.bincount(faces.ravel(), minlength=len(vertices)) > 0
-    return _with_hinges(vertices, faces, pattern, mirror_y, np.asarray(xs, float), np.asarray(ys, float),
-                        cells, used)
-
-
-def _with_hinges(vertices, faces, pattern, mirror_y, xs, ys, cells, used, face_region=None) -> Mesh:
-    """The Mesh of these triangles: hinges, ghosts and inside nodes classified."""
     hinges, boundary = _hinges(faces, len(vertices))
     kind, sign, crease = _classify(vertices, hinges, pattern)
     if mirror_y is not None:
@@ -313,12 +283,11 @@ def _with_hinges(vertices, faces, pattern, mirror_y, xs, ys, cells, used, face_r
     if used is not None:
         inside &= used
     return Mesh(vertices, faces, hinges, kind, sign, crease, ghosts, gk, gs, gc, mirror_y,
-                xs, ys, inside, cells, used, face_region)
+                np.asarray(xs, float), np.asarray(ys, float), inside, cells, used)
 
 
 def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
-                   half: bool = False, growth: float = 0.3, holes: bool = False,
-                   kind: str = "grid") -> Mesh:
+                   half: bool = False, growth: float = 0.3, holes: bool = False) -> Mesh:
     """Mesh of the accordion sheet (or its half y <= (N+1)/2 w for odd N with ``half``).
 
     Parameters
@@ -333,10 +302,6 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
     holes : bool
         Punch a hole of radius sqrt(2) S0 at every vertex (the paper's supplementary, to
         avoid the stress concentration there); needs elements smaller than the hole.
-    kind : {'grid', 'unstructured'}
-        Shell meshes: the graded tensor grid, or a Delaunay mesh graded towards the
-        vertices (:func:`sim.unstructured.tri_mesh`: the same sizes at the creases and inside
-        the faces, the hole-resolving size only around the vertices).
     """
     if half and not pattern.symmetric_half:
         raise ValueError("a half model needs an odd N (mirror plane at crease (N+1)/2)")
@@ -350,10 +315,6 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
         sizes = (min(sizes[0], r_hole / 3.0), sizes[1])
     l, w, N = pattern.l, pattern.w, pattern.N
     n_faces_y = (N + 1) // 2 if half else N + 1
-    if kind == "unstructured" and sizes is not None:
-        return _unstructured(pattern, resolution_sizes(pattern, resolution, h_mm), half, holes, growth)
-    if kind not in ("grid", "unstructured"):
-        raise ValueError(f"kind must be 'grid' or 'unstructured', got {kind!r}")
     cells = "crossed" if sizes is None else "diagonal"
     if sizes is None:
         xs = np.array([-l, 0.0, l])
@@ -371,35 +332,3 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
     mirror = n_faces_y * w if half else None
     centres = pattern.vertices() if holes else None
     return build_mesh(xs, ys, pattern, mirror, cells, centres, r_hole)
-
-
-def _unstructured(pattern: Pattern, sizes, half: bool, holes: bool, growth: float) -> Mesh:
-    from .unstructured import tri_mesh
-
-    h_min, h_max = sizes
-    area = 2 * pattern.l * pattern.w * (((pattern.N + 1) // 2) if half else pattern.N + 1)
-    if area / (0.43 * h_min**2) > 2 * MAX_NODES:
-        raise MeshTooLarge(f"an element size of {h_min:.3g} mm would give more than {MAX_NODES:,} nodes: "
-                           "use a larger element size")
-    rows = (pattern.N + 1) // 2 if half else pattern.N + 1
-    if not half and pattern.symmetric_half:
-        # the full sheet of odd N: the half mesh and its mirror image, so that the half
-        # model's states map onto it node by node (sim.simulate._mirror_check)
-        v, f = tri_mesh(pattern, h_min, h_max, half=True, holes=holes, growth=growth)
-        ym = 0.5 * rows * pattern.w
-        on = np.abs(v[:, 1] - ym) <= 1e-9 * max(pattern.l, pattern.w)
-        image = np.full(len(v), -1)
-        image[on] = np.flatnonzero(on)
-        off = np.flatnonzero(~on)
-        image[off] = len(v) + np.arange(len(off))
-        mirrored = v[off].copy()
-        mirrored[:, 1] = 2.0 * ym - mirrored[:, 1]
-        vertices = np.vstack([v, mirrored])
-        faces = np.vstack([f, image[f][:, [0, 2, 1]]])
-    else:
-        vertices, faces = tri_mesh(pattern, h_min, h_max, half=half, holes=holes, growth=growth)
-    c = vertices[faces].mean(axis=1)
-    region = (c[:, 0] > 0).astype(int) * rows + np.clip(np.floor(c[:, 1] / pattern.w).astype(int), 0, rows - 1)
-    mirror = rows * pattern.w if half else None
-    empty = np.zeros(0)
-    return _with_hinges(vertices, faces, pattern, mirror, empty, empty, "unstructured", None, region)

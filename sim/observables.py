@@ -166,23 +166,22 @@ def _face_twist(result, crease_lo: int, crease_hi: int, suffix: str) -> tuple[di
     from accordion.regime import rotation_profile
 
     mesh, x, p = result.mesh, result.x, result.pattern
-    X = mesh.vertices
-    hi, lo = mesh.line_nodes(y=crease_hi * p.w), mesh.line_nodes(y=crease_lo * p.w)
+    j_hi = int(np.argmin(np.abs(mesh.ys - crease_hi * p.w)))
+    j_lo = int(np.argmin(np.abs(mesh.ys - crease_lo * p.w)))
     out, s_mm = _no_twist(suffix), None
-    # nodes of the two creases that face each other (same x), outside the holes
-    tol = 1e-9 * max(p.l, p.w)
-    j = np.searchsorted(X[lo, 0], X[hi, 0] - tol)
-    j = np.minimum(j, len(lo) - 1)
-    match = np.abs(X[lo[j], 0] - X[hi, 0]) <= tol
-    pairs = np.column_stack([hi[match], lo[j[match]]])
-    xp = X[pairs[:, 0], 0]
-    right, left = pairs[xp >= -tol], pairs[xp <= tol][::-1]
-    for side, cols in (("right", right), ("left", left)):
+    i0 = int(np.argmin(np.abs(mesh.xs)))
+    used = mesh.in_faces
+    k0 = 0
+    while i0 + k0 + 1 < len(mesh.xs) and not (used[mesh.corner(i0 + k0, j_hi)]
+                                              and used[mesh.corner(i0 + k0, j_lo)]):
+        k0 += 1  # start outside the holes at the vertices
+    for side, cols in (("right", range(i0 + k0, len(mesh.xs))), ("left", range(i0 - k0, -1, -1))):
+        cols = list(cols)
         if len(cols) < 2:
             continue
-        d = x[cols[:, 0]] - x[cols[:, 1]]
+        d = np.array([x[mesh.corner(i, j_hi)] - x[mesh.corner(i, j_lo)] for i in cols])
         phi = rotation_profile(d)
-        s = np.abs(X[cols[:, 0], 0])
+        s = np.abs(mesh.xs[cols])
         out[f"eta_{side}{suffix}"] = (p.w * np.diff(phi) / np.diff(s)).tolist()
         out[f"phi_{side}{suffix}_rad"] = phi.tolist()
         out[f"r_{side}{suffix}_mm"] = s.tolist()

@@ -39,10 +39,7 @@ from ._kernels import plate_kernel
 #: accordion._numba.call_sized)
 PARALLEL_MIN = {0: 25000, 1: 5000, 2: 1200}
 
-__all__ = ["plate_stencils", "fitted_stencils", "plate_energy"]
-
-#: nodes of a fitted stencil (sim.plate.fitted_stencils)
-FIT_NODES = 10
+__all__ = ["plate_stencils", "plate_energy"]
 
 # stencil order
 C, E_, W_, N_, S_, NE, NW, SE, SW = range(9)
@@ -86,61 +83,6 @@ def plate_stencils(mesh) -> tuple[np.ndarray, np.ndarray]:
     coef[:, 4, NE], coef[:, 4, SW] = d, d
     coef[:, 4, NW], coef[:, 4, SE] = -d, -d
     return nodes, coef, 0.25 * (hE + hW) * (hN + hS)
-
-
-def fitted_stencils(mesh, n_nodes: int = FIT_NODES):
-    """Stencils of least-squares quadratic fits, for unstructured meshes (sim.unstructured).
-
-    Every node gets one stencil per face of the pattern it belongs to (a node on a crease
-    line two, a vertex up to four), made of the ``n_nodes`` nodes of that face nearest to it
-    in the rest configuration, itself included: the rows X_u, ..., X_uv are the weighted
-    least-squares fit of X(u, v) ~ a + b u + c v + (d u^2 + e v^2)/2 + f u v over them
-    (weights (1 - (d_j / 1.5 d_max)^2)^2, d_j the rest distance), exact on quadratics, so a
-    cylinder stores (B/2) c^2 per area at any angle to the mesh as on the grid.  The stencil's
-    area is the node's barycentric area in that face (a third of its triangles' areas), so the
-    stencils tile the sheet exactly, boundary strips included, and no boundary hinges are
-    needed (the grid leaves out crease and boundary nodes, sim.assembly._boundary_face_hinges).
-
-    Returns
-    -------
-    nodes : (k, n_nodes) int ndarray
-    coef : (k, 5, n_nodes) float ndarray, 1/mm or 1/mm^2
-    area : (k,) float ndarray, mm^2
-    """
-    from scipy.spatial import cKDTree
-
-    X = mesh.vertices[:, :2]
-    F = mesh.faces
-    region = mesh.face_region
-    nodes_out, coef_out, area_out = [], [], []
-    tri_area = 0.5 * np.abs(np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]]))
-    for f in np.unique(region):
-        tris = F[region == f]
-        members = np.unique(tris)
-        bary = np.bincount(tris.ravel(), weights=np.repeat(tri_area[region == f] / 3.0, 3),
-                           minlength=len(X))[members]
-        k = min(n_nodes, len(members))
-        if k < 6:
-            raise ValueError(f"a face of the mesh has {len(members)} nodes: too few for a quadratic fit")
-        d, idx = cKDTree(X[members]).query(X[members], k=k)
-        nb = members[idx]  # (c, k), the centre first
-        du = X[nb] - X[members][:, None, :]
-        wgt = (1.0 - (d / (1.5 * d[:, -1:])) ** 2) ** 2
-        P = np.stack([np.ones_like(d), du[..., 0], du[..., 1], 0.5 * du[..., 0] ** 2,
-                      0.5 * du[..., 1] ** 2, du[..., 0] * du[..., 1]], axis=2)  # (c, k, 6)
-        PW = P * wgt[..., None]
-        M = np.einsum("cki,ckj->cij", PW, P)
-        cond = np.linalg.cond(M)
-        if np.any(cond > 1e12):
-            raise ValueError("a fitted plate stencil is degenerate (nodes nearly collinear)")
-        C = np.linalg.solve(M, np.transpose(PW, (0, 2, 1)))  # (c, 6, k)
-        if k < n_nodes:  # pad with the centre at zero weight
-            nb = np.concatenate([nb, np.repeat(nb[:, :1], n_nodes - k, axis=1)], axis=1)
-            C = np.concatenate([C, np.zeros((len(C), 6, n_nodes - k))], axis=2)
-        nodes_out.append(nb)
-        coef_out.append(C[:, 1:])
-        area_out.append(bary)
-    return np.concatenate(nodes_out), np.concatenate(coef_out), np.concatenate(area_out)
 
 
 def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.ndarray, B: float,

@@ -88,8 +88,8 @@ class SimResult:
 
 def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
                half: bool | None = None, k: float | None = None, holes: bool = False,
-               crease_strain: float = 0.0, mesh_kind: str = "grid") -> Model:
-    """Mesh and model of a pattern (``mesh_kind``: see :func:`sim.mesh.accordion_mesh`'s ``kind``).
+               crease_strain: float = 0.0) -> Model:
+    """Mesh and model of a pattern.
 
     ``half=None``: the half model for odd N on shell meshes, the full model on the coarse
     mesh (measured: N=13 l=60 w=14.3 coarse, the half model left creases 4-5 unfolded, mean
@@ -98,7 +98,7 @@ def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None 
     """
     if half is None:
         half = pattern.symmetric_half and (resolution != "coarse" or h_mm is not None)
-    mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes, kind=mesh_kind)
+    mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes)
     fixed = rigid_constraints(mesh, pattern.l)
     return build_model(mesh, E=pattern.E, nu=pattern.nu, t=pattern.t, psi0=pattern.psi0, S0=pattern.S0,
                        k=k, fixed=fixed, crease_strain=crease_strain)
@@ -109,7 +109,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              max_iter: int = 500, timeout: float | None = None, imperfection: float = 1e-3,
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
              model: Model | None = None, holes: bool = False, mirror_check: bool = True,
-             crease_strain: float = 0.0, mesh_kind: str = "grid") -> SimResult:
+             crease_strain: float = 0.0) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -145,15 +145,12 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         Strain along a mountain crease at full fold, valleys the opposite (0: none): the
         mid-surface strain of the paper's thermally folded creases,
         :func:`sim.crease_bars.thermal_crease_strain` (:mod:`sim.crease_bars`).
-    mesh_kind : {'grid', 'unstructured'}
-        Shell meshes: the graded tensor grid or the unstructured mesh graded towards the
-        vertices (:func:`sim.mesh.accordion_mesh`).
     """
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
     if model is not None:
         mirror_check = False  # a hand-made model: no full counterpart to build
-    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, mesh_kind)
+    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain)
     mesh = model.mesh
     rng = np.random.default_rng(seed)
     x = mesh.vertices.copy()
@@ -197,8 +194,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     nit += r2.nit
                     res = r2
             if mirror_check and model.is_half and check_stability and 2 * model.n_dofs <= max_dofs_stability:
-                full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain,
-                                         model.mesh.cells if model.mesh.cells == "unstructured" else "grid")
+                full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain)
                 symmetry["checked_stages"] += 1
                 xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern.w),
                                              deadline)
@@ -230,12 +226,12 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
 def _max_step(mesh: Mesh, w: float) -> float:
     """Largest change of one coordinate per Newton step, mm: a quarter of the smallest
     element on shell meshes, a quarter of the face width on the coarse mesh."""
-    return 0.25 * mesh.h_min if mesh.cells != "crossed" else 0.25 * w
+    return 0.25 * float(np.min(np.diff(mesh.ys))) if mesh.cells == "diagonal" else 0.25 * w
 
 
 def _saddle_threshold(model: Model) -> tuple[float, float]:
     """(eigenvalue below which a state is a saddle, N/mm; smallest element size, mm)."""
-    hmin = model.mesh.h_min
+    hmin = float(np.min(np.diff(model.mesh.ys)))
     return -EIG_REL * model.B / hmin**2, hmin
 
 
