@@ -1,8 +1,9 @@
 """R under refinement of the elements at the creases, with and without holes at the vertices.
 
-    .venv/bin/python benchmarks/sim_convergence.py [--h-min 0.6 0.3 0.15 0.1 0.07]
+    .venv/bin/python benchmarks/sim_convergence.py [--h-min 0.6 0.3 0.15 0.1 0.07] [--t-mm 0.1]
 
-N = 3, l = 12, w = 10 mm, h_max = w/3; writes benchmarks/results/sim_convergence.csv.
+N = 3, l = 12, w = 10 mm, h_max = w/3, half model; writes
+benchmarks/results/sim_convergence.csv (t = 0.1 mm) or sim_convergence_t<t>.csv.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 from accordion.pattern import Pattern
 from sim.assembly import build_model
 from sim.boundary import rigid_constraints
-from sim.mesh import build_mesh, graded_nodes
+from sim.mesh import accordion_mesh
 from sim.observables import measure_R
 from sim.simulate import simulate
 
@@ -23,25 +24,19 @@ OUT = Path(__file__).parent / "results"
 
 
 def _model(p: Pattern, h_min: float, h_max: float, holes: bool):
-    import math
-
-    import numpy as np
-
-    xr = graded_nodes(0.0, p.l, h_min, h_max)
-    xs = np.concatenate([-xr[::-1], xr[1:]])
-    yf = graded_nodes(0.0, p.w, h_min, h_max)
-    nf = (p.N + 1) // 2
-    ys = np.concatenate([[0.0]] + [i * p.w + yf[1:] for i in range(nf)])
-    mesh = build_mesh(xs, ys, p, nf * p.w, "diagonal", p.vertices() if holes else None,
-                      math.sqrt(2) * p.S0)
+    mesh = accordion_mesh(p, half=True, holes=holes, sizes=(h_min, h_max))
     return build_model(mesh, E=p.E, nu=p.nu, t=p.t, psi0=p.psi0, S0=p.S0, fixed=rigid_constraints(mesh, p.l))
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--h-min", type=float, nargs="+", default=[0.6, 0.3, 0.15, 0.1, 0.07])
+    ap.add_argument("--t-mm", type=float, default=0.1,
+                    help="sheet thickness (S0 = 3 t, holes sqrt(2) S0); results go to "
+                         "sim_convergence_t<t>.csv unless 0.1")
     args = ap.parse_args()
-    p = Pattern(N=3, l=12.0, w=10.0)
+    p = Pattern(N=3, l=12.0, w=10.0, t=args.t_mm)
+    name = "sim_convergence.csv" if args.t_mm == 0.1 else f"sim_convergence_t{args.t_mm:g}.csv"
     OUT.mkdir(exist_ok=True)
     rows = []
     for holes in (False, True):
@@ -53,7 +48,7 @@ def main():
                    "wall_s": time.perf_counter() - t0, "newton_iterations": res.newton_iterations}
             rows.append(row)
             print(row, flush=True)
-            with open(OUT / "sim_convergence.csv", "w", newline="") as fh:
+            with open(OUT / name, "w", newline="") as fh:
                 wr = csv.DictWriter(fh, fieldnames=list(row))
                 wr.writeheader()
                 wr.writerows(rows)

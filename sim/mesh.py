@@ -287,7 +287,8 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
 
 
 def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
-                   half: bool = False, growth: float = 0.3, holes: bool = False) -> Mesh:
+                   half: bool = False, growth: float = 0.3, holes: bool = False,
+                   sizes: tuple[float, float] | None = None) -> Mesh:
     """Mesh of the accordion sheet (or its half y <= (N+1)/2 w for odd N with ``half``).
 
     Parameters
@@ -302,12 +303,16 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
     holes : bool
         Punch a hole of radius sqrt(2) S0 at every vertex (the paper's supplementary, to
         avoid the stress concentration there); needs elements smaller than the hole.
+    sizes : (h_min, h_max), mm, optional
+        Explicit element sizes at the creases and inside the faces (a refinement study);
+        overrides ``resolution`` and ``h_mm`` and, with holes, is used as given.
     """
     if half and not pattern.symmetric_half:
         raise ValueError("a half model needs an odd N (mirror plane at crease (N+1)/2)")
-    sizes = resolution_sizes(pattern, resolution, h_mm)
+    explicit = sizes is not None
+    sizes = tuple(map(float, sizes)) if explicit else resolution_sizes(pattern, resolution, h_mm)
     r_hole = math.sqrt(2.0) * pattern.S0
-    if holes:
+    if holes and not explicit:
         if sizes is None:
             raise ValueError("holes at the vertices need a shell mesh (medium, fine or h_mm), not coarse")
         # the hole must be resolved: elements at the creases no larger than a third of its radius
