@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 
 import numpy as np
 
@@ -80,6 +81,13 @@ def _simulate_kw(args, pattern, half) -> dict:
 AUTO_LEVELS = (("h=w/1.5", None, 1 / 1.5), ("h=w/2.2", None, 1 / 2.2), ("medium", "medium", None),
                ("fine", "fine", None))
 AUTO_RTOL = 0.01
+#: with --holes: the element size at the creases halved from a third of the hole radius, the
+#: largest kept at medium's w/3.  The holes' mesh always resolves the hole (h_min <= r/3), so the
+#: levels above would only coarsen the faces (halving h_max moves R by 0.4%) and call R
+#: converged without refining the creases, where it does move: N=3 l=12 w=10 t=0.3, h_min =
+#: r/3, r/4.5, r/6, r/9: R = 63.63, 64.16, 65.67, 65.70 mm (benchmarks/results/
+#: sim_convergence_t0.3.csv; steps of 1.5 are too small to see the jump at r/6).
+AUTO_HOLE_LEVELS = (3.0, 6.0, 12.0)
 
 
 def _auto(pattern, args, half):
@@ -94,13 +102,19 @@ def _auto(pattern, args, half):
     chain = []
     prev = None
     stopped = None  # why the refinement ended before R converged, when it did not run out of levels
-    for label, resolution, h_rel in AUTO_LEVELS:
+    levels = [(label, resolution, None if h_rel is None else h_rel * pattern.w, None)
+              for label, resolution, h_rel in AUTO_LEVELS]
+    if args.holes:
+        r_hole = math.sqrt(2.0) * pattern.S0
+        levels = [(f"h_min=r/{d:g}", "medium", pattern.w / 3.0, (r_hole / d, pattern.w / 3.0))
+                  for d in AUTO_HOLE_LEVELS]
+    for label, resolution, h_mm, sizes in levels:
         left = None if args.timeout is None else args.timeout - (time.perf_counter() - t0)
         if left is not None and left <= 0:
             stopped = f"the --timeout of {args.timeout:g} s was spent before {label}"
             break
-        h_mm = None if h_rel is None else h_rel * pattern.w
-        res = simulate(pattern, resolution or "medium", h_mm=h_mm, timeout=left, **_simulate_kw(args, pattern, half))
+        res = simulate(pattern, resolution or "medium", h_mm=None if sizes else h_mm, sizes=sizes, timeout=left,
+                       **_simulate_kw(args, pattern, half))
         if not res.success:
             if prev is None:
                 return res, label, f"auto: {label} did not converge", h_mm, None
@@ -122,10 +136,11 @@ def _auto(pattern, args, half):
            f"({'; '.join(chain)})" + (f"; {stopped}" if stopped else ""))
     warning = f"R is not converged under mesh refinement ({why[6:]})"
     if len(chain) > 1:
+        hint = ("without --holes the line-hinge model's R keeps rising with refinement" if not args.holes
+                else "with holes R settles once the creases' elements are a few times smaller than the hole")
         warning = (f"R is not converged under mesh refinement: the last refinement ({last[1]} -> {label}) "
                    f"changed it by {100 * abs(R - last[3]) / abs(R):.2g}%, more than {100 * AUTO_RTOL:g}% "
-                   f"({'; '.join(chain)}); without --holes the line-hinge model's R keeps rising with "
-                   "refinement (docs/sim.md, 'Known limits')")
+                   f"({'; '.join(chain)}); {hint} (docs/sim.md, 'Known limits')")
     if stopped and len(chain) == 1:
         warning = (f"R's convergence under mesh refinement was not checked: {stopped}; reporting {label} "
                    f"({chain[0]})")
@@ -198,7 +213,8 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
     regime = classify_regime(x, X, p, twist, decidable=res.mesh.cells != "crossed")
     pe = psi_edge(res)
     params = p.to_dict()
-    params.update({"resolution": resolution, "h_mm": h_mm, "model": "half" if res.model.is_half else "full",
+    params.update({"resolution": resolution, "h_mm": h_mm, "h_min_mm": float(res.mesh.h_min),
+                   "model": "half" if res.model.is_half else "full",
                    "k_N": res.model.k, "B_Nmm": res.model.B, "crease_strain": res.model.crease_strain})
     out = {
         "params": params,

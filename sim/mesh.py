@@ -92,6 +92,11 @@ class Mesh:
     used: np.ndarray | None = None
 
     @property
+    def h_min(self) -> float:
+        """Smallest grid spacing, mm (the elements at the creases)."""
+        return float(min(np.min(np.diff(self.xs)), np.min(np.diff(self.ys))))
+
+    @property
     def in_faces(self) -> np.ndarray:
         """(n,) bool: the node belongs to a triangle (False inside the holes at vertices)."""
         return np.ones(len(self.vertices), bool) if self.used is None else self.used

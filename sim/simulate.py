@@ -88,8 +88,9 @@ class SimResult:
 
 def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
                half: bool | None = None, k: float | None = None, holes: bool = False,
-               crease_strain: float = 0.0) -> Model:
-    """Mesh and model of a pattern.
+               crease_strain: float = 0.0, sizes: tuple[float, float] | None = None) -> Model:
+    """Mesh and model of a pattern (``sizes``: explicit (h_min, h_max), mm, see
+    :func:`sim.mesh.accordion_mesh`).
 
     ``half=None``: the half model for odd N on shell meshes, the full model on the coarse
     mesh (measured: N=13 l=60 w=14.3 coarse, the half model left creases 4-5 unfolded, mean
@@ -98,7 +99,7 @@ def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None 
     """
     if half is None:
         half = pattern.symmetric_half and (resolution != "coarse" or h_mm is not None)
-    mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes)
+    mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes, sizes=sizes)
     fixed = rigid_constraints(mesh, pattern.l)
     return build_model(mesh, E=pattern.E, nu=pattern.nu, t=pattern.t, psi0=pattern.psi0, S0=pattern.S0,
                        k=k, fixed=fixed, crease_strain=crease_strain)
@@ -109,7 +110,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              max_iter: int = 500, timeout: float | None = None, imperfection: float = 1e-3,
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
              model: Model | None = None, holes: bool = False, mirror_check: bool = True,
-             crease_strain: float = 0.0) -> SimResult:
+             crease_strain: float = 0.0, sizes: tuple[float, float] | None = None) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -145,12 +146,15 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         Strain along a mountain crease at full fold, valleys the opposite (0: none): the
         mid-surface strain of the paper's thermally folded creases,
         :func:`sim.crease_bars.thermal_crease_strain` (:mod:`sim.crease_bars`).
+    sizes : (h_min, h_max), mm, optional
+        Explicit element sizes at the creases and inside the faces, instead of
+        ``resolution`` / ``h_mm`` (a refinement study, ``--holes --resolution auto``).
     """
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
     if model is not None:
         mirror_check = False  # a hand-made model: no full counterpart to build
-    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain)
+    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, sizes)
     mesh = model.mesh
     rng = np.random.default_rng(seed)
     x = mesh.vertices.copy()
@@ -194,7 +198,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     nit += r2.nit
                     res = r2
             if mirror_check and model.is_half and check_stability and 2 * model.n_dofs <= max_dofs_stability:
-                full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain)
+                full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
                 symmetry["checked_stages"] += 1
                 xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern.w),
                                              deadline)

@@ -141,6 +141,27 @@ def test_auto_resolution_warns_when_R_is_not_converged(capsys, monkeypatch):
     assert not any("not converged" in w for w in d["warnings"])
 
 
+def test_auto_with_holes_refines_the_creases(capsys, monkeypatch):
+    """--holes --resolution auto went through the h = w/1.5 ... fine levels, which with holes
+    keep the creases' elements at r/3 and only change the faces' (0.4% in R): it called R
+    converged without refining where R moves (N=3 l=12 w=10 t=0.3: 63.6 mm at r/3 against 65.7
+    converged).  With holes the levels now halve h_min at fixed h_max; two cheap ones here."""
+    import re
+
+    import sim.cli as cli
+
+    monkeypatch.setattr(cli, "AUTO_HOLE_LEVELS", (1.0, 2.0))
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--holes", "--json", "--quiet"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    r_hole = 2**0.5 * 0.9
+    assert "h_min=r/1:" in d["resolution_reason"] and "h_min=r/2:" in d["resolution_reason"]
+    dofs = [int(n) for n in re.findall(r"\((\d+) DOFs\)", d["resolution_reason"])]
+    assert len(dofs) == 2 and dofs[1] > dofs[0]
+    assert d["params"]["h_mm"] == pytest.approx(10 / 3)
+    assert d["params"]["h_min_mm"] <= 1.3 * r_hole / (1.0 if d["params"]["resolution"] == "h_min=r/1" else 2.0)
+
+
 def _flat_dihedral(fold, frame):
     """Fold angles (deg, valley positive) of every interior edge from a FOLD frame's own
     coordinates (independent of sim.hinge): sign from the side the opposite vertex lies on."""
