@@ -22,7 +22,7 @@ from accordion.cli import (
 )
 from accordion.pattern import Pattern
 
-from .mesh import MeshTooLarge
+from .mesh import MeshTooLarge, check_holes
 
 __all__ = ["main"]
 
@@ -183,6 +183,11 @@ def _handler(args, out) -> dict:
                          "can fold (the paper's patterns have N <= 19)")
     if args.model == "half" and not pattern.symmetric_half:
         raise InputError(f"--model half needs an odd N (got N={pattern.N}); use --model full")
+    if args.holes:
+        try:
+            check_holes(pattern)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
     half = {"auto": None, "half": True, "full": False}[args.model]
     out.check(OUTPUT_FILES)  # before the work: a file we may not replace is refused now
     try:

@@ -291,6 +291,16 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
                 np.asarray(xs, float), np.asarray(ys, float), inside, cells, used)
 
 
+def check_holes(pattern: Pattern) -> None:
+    """Raise ValueError when the holes of radius sqrt(2) S0 at the vertices would touch each
+    other or the free edges (2 r >= w or r >= l): the central crease would then lie inside
+    them (t = 1.5 mm, w = 10 mm: R measured on 6 points left between the holes, exit 0)."""
+    r = math.sqrt(2.0) * pattern.S0
+    if 2.0 * r >= pattern.w or r >= pattern.l:
+        raise ValueError(f"the holes at the vertices (radius sqrt(2) S0 = {r:.3g} mm) do not fit faces of "
+                         f"{pattern.l:.3g} x {pattern.w:.3g} mm: they need 2 r < w and r < l")
+
+
 def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
                    half: bool = False, growth: float = 0.3, holes: bool = False,
                    sizes: tuple[float, float] | None = None) -> Mesh:
@@ -314,6 +324,8 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
     """
     if half and not pattern.symmetric_half:
         raise ValueError("a half model needs an odd N (mirror plane at crease (N+1)/2)")
+    if holes:
+        check_holes(pattern)
     explicit = sizes is not None
     sizes = tuple(map(float, sizes)) if explicit else resolution_sizes(pattern, resolution, h_mm)
     r_hole = math.sqrt(2.0) * pattern.S0

@@ -162,6 +162,17 @@ def test_auto_with_holes_refines_the_creases(capsys, monkeypatch):
     assert d["params"]["h_min_mm"] <= 1.3 * r_hole / (1.0 if d["params"]["resolution"] == "h_min=r/1" else 2.0)
 
 
+def test_holes_that_do_not_fit_exit_2(capsys):
+    """t = 1.5 mm, w = 10 mm: holes of radius 6.4 mm swallow the central crease between the
+    vertices; it ran and printed R = 417 mm from 6 points (outside-style check, 2026-12-13)."""
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "1.5", "--holes", "--resolution", "medium",
+            "--json", "--quiet"]
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert "error: the holes at the vertices" in captured.err and "2 r < w" in captured.err
+    assert json.loads(captured.out)["exit_code"] == 2
+
+
 def _flat_dihedral(fold, frame):
     """Fold angles (deg, valley positive) of every interior edge from a FOLD frame's own
     coordinates (independent of sim.hinge): sign from the side the opposite vertex lies on."""
