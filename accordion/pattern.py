@@ -183,6 +183,12 @@ class Pattern:
         return (self.N + 1) * self.w
 
     @property
+    def hole_radius(self) -> float:
+        """Radius of the holes the paper's FEM cuts at the vertices, sqrt(2) S0, mm
+        (supplementary materials; ``simulate-accordion --holes``)."""
+        return math.sqrt(2.0) * self.S0
+
+    @property
     def psi0_deg(self) -> float:
         """Rest angle in degrees."""
         return math.degrees(self.psi0)

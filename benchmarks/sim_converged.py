@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import sys
 import time
 from pathlib import Path
@@ -21,34 +20,37 @@ from pathlib import Path
 import numpy as np
 
 from accordion.pattern import Pattern
-from sim.assembly import build_model
-from sim.boundary import rigid_constraints
-from sim.mesh import accordion_mesh
-from sim.observables import measure_R, psi_edge
+from sim.observables import full_sheet, measure_R, psi_edge, twist_profile
+from sim.regime import classify_regime
 from sim.simulate import simulate
 
 OUT = Path(__file__).parent / "results"
 KEYS = ["N", "l_mm", "w_mm", "t_mm", "h_min_div", "h_min_mm", "n_dofs", "converged", "R_mm",
-        "psi_edge_dev2_deg2", "newton_iterations", "wall_s"]
+        "psi_edge_dev2_deg2", "newton_iterations", "wall_s", "regime", "edge_out_of_plane", "twist_contrast"]
 
 
 def run(N: int, l: float, w: float, t: float, div: float) -> dict:
     p = Pattern(N=N, l=l, w=w, t=t)
-    h_min = math.sqrt(2.0) * p.S0 / div
+    h_min = p.hole_radius / div
     t0 = time.perf_counter()
-    mesh = accordion_mesh(p, half=True, holes=True, sizes=(h_min, w / 3.0))
-    model = build_model(mesh, E=p.E, nu=p.nu, t=p.t, psi0=p.psi0, S0=p.S0, fixed=rigid_constraints(mesh, p.l))
-    res = simulate(p, model=model, timeout=1800)
+    res = simulate(p, half=True, holes=True, sizes=(h_min, w / 3.0), mirror_check=False, timeout=1800)
+    model = res.model
     ok = bool(res.success)
+    reg = {}
+    if ok:
+        x, X, _, _ = full_sheet(res)
+        reg = classify_regime(x, X, p, twist_profile(res))
     return {"N": N, "l_mm": l, "w_mm": w, "t_mm": t, "h_min_div": div, "h_min_mm": h_min,
             "n_dofs": model.n_dofs, "converged": ok, "R_mm": measure_R(res)[0].R if ok else None,
             "psi_edge_dev2_deg2": psi_edge(res)["psi_edge_dev2_deg2"] if ok else None,
-            "newton_iterations": res.newton_iterations, "wall_s": round(time.perf_counter() - t0, 1)}
+            "newton_iterations": res.newton_iterations, "wall_s": round(time.perf_counter() - t0, 1),
+            "regime": reg.get("regime"), "edge_out_of_plane": reg.get("edge_out_of_plane"),
+            "twist_contrast": reg.get("twist_contrast")}
 
 
 PARTS = {
     "thickness": [(3, 12.0, 10.0, t, 6.0) for t in (0.3, 0.2, 0.1, 0.05)],
-    "scaling": [(5, l, w, 0.3, 4.5) for w in (10.0, 20.0) for l in (15.0, 30.0, 60.0)],
+    "scaling": [(5, l, 10.0, 0.3, 4.5) for l in (15.0, 30.0, 60.0)] + [(5, l, 20.0, 0.3, 4.5) for l in (15.0, 30.0)],
 }
 
 

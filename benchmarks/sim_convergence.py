@@ -14,18 +14,10 @@ import time
 from pathlib import Path
 
 from accordion.pattern import Pattern
-from sim.assembly import build_model
-from sim.boundary import rigid_constraints
-from sim.mesh import accordion_mesh
 from sim.observables import measure_R
 from sim.simulate import simulate
 
 OUT = Path(__file__).parent / "results"
-
-
-def _model(p: Pattern, h_min: float, h_max: float, holes: bool):
-    mesh = accordion_mesh(p, half=True, holes=holes, sizes=(h_min, h_max))
-    return build_model(mesh, E=p.E, nu=p.nu, t=p.t, psi0=p.psi0, S0=p.S0, fixed=rigid_constraints(mesh, p.l))
 
 
 def main():
@@ -42,7 +34,7 @@ def main():
     for holes in (False, True):
         for h_min in args.h_min:
             t0 = time.perf_counter()
-            res = simulate(p, model=_model(p, h_min, p.w / 3, holes), timeout=600)
+            res = simulate(p, half=True, holes=holes, sizes=(h_min, p.w / 3), mirror_check=False, timeout=600)
             row = {"holes": holes, "h_min_mm": h_min, "h_max_mm": p.w / 3, "n_dofs": res.model.n_dofs,
                    "converged": res.success, "R_mm": measure_R(res)[0].R if res.success else None,
                    "wall_s": time.perf_counter() - t0, "newton_iterations": res.newton_iterations}

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import math
 
 import numpy as np
 
@@ -56,8 +55,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=positive_float, default=None, help="wall-clock limit of the folding, s")
     p.add_argument("--seed", type=int, default=0, help="seed of the out-of-plane imperfection")
     p.add_argument("--holes", action="store_true",
-                   help="holes of radius sqrt(2) S0 at the vertices (as in the paper); refines the mesh "
-                   "at the creases to a third of that radius. Without them R depends on that element size.")
+                   help="holes of radius r = sqrt(2) S0 at the vertices (as in the paper; needs 4 r <= w); the "
+                   "elements at the creases become at most r/3 (medium, fine, --h-mm), and --resolution auto "
+                   "refines them to r/3, r/6, r/12. Without holes R keeps moving with that element size.")
     p.add_argument("--thermal-creases", action="store_true",
                    help="fold the creases as the paper's FEM does, by heating one side: their mid-surface "
                    "also stretches along the crease, by (pi - Psi0) t / (2 A S0) with A = 2.8 (+ mountain, "
@@ -105,7 +105,7 @@ def _auto(pattern, args, half):
     levels = [(label, resolution, None if h_rel is None else h_rel * pattern.w, None)
               for label, resolution, h_rel in AUTO_LEVELS]
     if args.holes:
-        r_hole = math.sqrt(2.0) * pattern.S0
+        r_hole = pattern.hole_radius
         levels = [(f"h_min=r/{d:g}", "medium", pattern.w / 3.0, (r_hole / d, pattern.w / 3.0))
                   for d in AUTO_HOLE_LEVELS]
     for label, resolution, h_mm, sizes in levels:
@@ -197,7 +197,9 @@ def _handler(args, out) -> dict:
     if not res.success:
         raise AnalysisError(f"the solver did not converge ({res.message}, residual {res.residual_norm:.3g} N "
                             f"after {res.newton_iterations} Newton iterations); try --steps 10, a larger "
-                            "--max-iter or --timeout, or a coarser --resolution")
+                            "--max-iter or --timeout, or "
+                            + ("a larger --h-mm (with --holes the creases' elements stay <= r/3)" if args.holes
+                               else "a coarser --resolution"))
     result = summarize(res, resolution, reason, h_mm)
     result["params"]["holes"] = bool(args.holes)
     if warning:

@@ -23,7 +23,8 @@ import numpy as np
 
 from accordion.pattern import Pattern
 
-__all__ = ["Mesh", "graded_nodes", "grid_mesh", "accordion_mesh", "resolution_sizes", "RESOLUTIONS"]
+__all__ = ["Mesh", "graded_nodes", "grid_mesh", "accordion_mesh", "check_holes", "resolution_sizes",
+           "RESOLUTIONS"]
 
 # Hinge kinds
 BENDING, CENTRAL, TRANSVERSE = 0, 1, 2
@@ -93,7 +94,9 @@ class Mesh:
 
     @property
     def h_min(self) -> float:
-        """Smallest grid spacing, mm (the elements at the creases)."""
+        """Smallest grid spacing, mm: on shell meshes the elements at the creases (5-10% above
+        the nominal h_min: graded_nodes spaces by the size field's mean over each interval),
+        on the coarse mesh the face width."""
         return float(min(np.min(np.diff(self.xs)), np.min(np.diff(self.ys))))
 
     @property
@@ -292,13 +295,18 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
 
 
 def check_holes(pattern: Pattern) -> None:
-    """Raise ValueError when the holes of radius sqrt(2) S0 at the vertices would touch each
-    other or the free edges (2 r >= w or r >= l): the central crease would then lie inside
-    them (t = 1.5 mm, w = 10 mm: R measured on 6 points left between the holes, exit 0)."""
-    r = math.sqrt(2.0) * pattern.S0
-    if 2.0 * r >= pattern.w or r >= pattern.l:
-        raise ValueError(f"the holes at the vertices (radius sqrt(2) S0 = {r:.3g} mm) do not fit faces of "
-                         f"{pattern.l:.3g} x {pattern.w:.3g} mm: they need 2 r < w and r < l")
+    """Raise ValueError when the holes of radius r = sqrt(2) S0 at the vertices would take
+    more than half of the central crease (4 r > w) or of a transverse crease (2 r > l).
+
+    R is measured on the central crease between the holes: with t = 1.5 mm, w = 10 mm (2 r >
+    w) 6 points were left and R = 417 mm came out with exit 0, with t = 0.3 mm, w = 2.6 mm
+    (2 r = 0.98 w) 8 points and R = 59 mm (outside-style checks, 2026-12-13).  The paper's holes
+    take 2 r / w <= 0.26 (r = 0.42 mm, w >= 3.2 mm)."""
+    r = pattern.hole_radius
+    if 4.0 * r > pattern.w or 2.0 * r > pattern.l:
+        raise ValueError(f"the holes at the vertices (radius sqrt(2) S0 = {r:.3g} mm) would take more than half "
+                         f"of the creases of faces {pattern.l:.3g} x {pattern.w:.3g} mm: --holes needs "
+                         "4 r <= w and 2 r <= l")
 
 
 def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
@@ -328,7 +336,7 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
         check_holes(pattern)
     explicit = sizes is not None
     sizes = tuple(map(float, sizes)) if explicit else resolution_sizes(pattern, resolution, h_mm)
-    r_hole = math.sqrt(2.0) * pattern.S0
+    r_hole = pattern.hole_radius
     if holes and not explicit:
         if sizes is None:
             raise ValueError("holes at the vertices need a shell mesh (medium, fine or h_mm), not coarse")

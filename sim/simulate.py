@@ -98,7 +98,7 @@ def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None 
     full agree, tests/sim/test_simulate.py).
     """
     if half is None:
-        half = pattern.symmetric_half and (resolution != "coarse" or h_mm is not None)
+        half = pattern.symmetric_half and (resolution != "coarse" or h_mm is not None or sizes is not None)
     mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes, sizes=sizes)
     fixed = rigid_constraints(mesh, pattern.l)
     return build_model(mesh, E=pattern.E, nu=pattern.nu, t=pattern.t, psi0=pattern.psi0, S0=pattern.S0,

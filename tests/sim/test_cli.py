@@ -162,14 +162,16 @@ def test_auto_with_holes_refines_the_creases(capsys, monkeypatch):
     assert d["params"]["h_min_mm"] <= 1.3 * r_hole / (1.0 if d["params"]["resolution"] == "h_min=r/1" else 2.0)
 
 
-def test_holes_that_do_not_fit_exit_2(capsys):
-    """t = 1.5 mm, w = 10 mm: holes of radius 6.4 mm swallow the central crease between the
-    vertices; it ran and printed R = 417 mm from 6 points (outside-style check, 2026-12-13)."""
-    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "1.5", "--holes", "--resolution", "medium",
+@pytest.mark.parametrize("w_mm, t_mm", [("10", "1.5"), ("2.6", "0.3")])
+def test_holes_that_do_not_fit_exit_2(capsys, w_mm, t_mm):
+    """Holes of radius r that take most of the central crease: t = 1.5 mm, w = 10 mm (2 r > w)
+    ran and printed R = 417 mm from 6 points, t = 0.3, w = 2.6 (2 r = 0.98 w) R = 59 mm from 8
+    (outside-style checks, 2026-12-13).  Refused from 4 r > w."""
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", w_mm, "--t-mm", t_mm, "--holes", "--resolution", "medium",
             "--json", "--quiet"]
     assert main(argv) == 2
     captured = capsys.readouterr()
-    assert "error: the holes at the vertices" in captured.err and "2 r < w" in captured.err
+    assert "error: the holes at the vertices" in captured.err and "4 r <= w" in captured.err
     assert json.loads(captured.out)["exit_code"] == 2
 
 

@@ -6,31 +6,23 @@ elements at the creases are a few times smaller than the hole (docs/sim.md, "Kno
 benchmarks/sim_convergence.py).  A thick sheet (t = 0.3 mm: S0 = 0.9 mm, holes of 1.27 mm)
 puts that regime within a few thousand DOFs.  Measured 2026-12-13 on N=3 l=12 w=10 t=0.3, half
 model, h_max = w/3, h_min = r/1.5 ... r/9: with holes R = 62.69, 63.63, 64.16, 65.67, 65.70 mm,
-without 50.13, 53.56, 54.92, 55.85, 56.68 mm (still rising by 1.5% per step at the finest).
+without 50.13, 53.56, 54.92, 55.85, 56.68 mm (still rising by 1.5% per step at the finest);
+at r/12 (the finest level of ``--holes --resolution auto``) 65.23 mm.
 """
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 from accordion.pattern import Pattern
-from sim.assembly import build_model
-from sim.boundary import rigid_constraints
-from sim.mesh import accordion_mesh
 from sim.observables import measure_R
 from sim.simulate import simulate
 
 P = Pattern(N=3, l=12.0, w=10.0, t=0.3)
-R_HOLE = math.sqrt(2.0) * P.S0
 
 
 def _R(divisor: float, holes: bool) -> float:
-    mesh = accordion_mesh(P, half=True, holes=holes, sizes=(R_HOLE / divisor, P.w / 3.0))
-    model = build_model(mesh, E=P.E, nu=P.nu, t=P.t, psi0=P.psi0, S0=P.S0,
-                        fixed=rigid_constraints(mesh, P.l))
-    res = simulate(P, model=model)
+    res = simulate(P, half=True, holes=holes, sizes=(P.hole_radius / divisor, P.w / 3.0), mirror_check=False)
     assert res.success
     return measure_R(res)[0].R
 
@@ -41,7 +33,8 @@ def with_holes():
 
 
 def test_R_converges_to_one_percent_with_holes(with_holes):
-    # the issue's criterion (1%) between the two finest levels, each halving of h moving R less
+    # the issue's criterion (1%) between the two finest levels, and the step r/6 -> r/9 moving R
+    # less than the step r/3 -> r/6
     assert abs(with_holes[9.0] - with_holes[6.0]) < 0.01 * with_holes[9.0]
     assert abs(with_holes[9.0] - with_holes[6.0]) < abs(with_holes[6.0] - with_holes[3.0])
 
