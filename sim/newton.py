@@ -35,6 +35,9 @@ log = logging.getLogger("creaselab.sim")
 
 ARMIJO_C1 = 1e-4
 MAX_HALVINGS = 40
+#: seconds between progress lines (INFO) inside one Newton solve: a stage of a fine or holes
+#: mesh can run for minutes (N=13 l=60 w=14.3 --holes: no line for over 5 min, 2026-12-13)
+PROGRESS_S = 15.0
 MAX_SHIFTS = 12
 
 
@@ -198,7 +201,7 @@ def newton(
     history = []
     n_shift = 0
     t_solve = t_eval = 0.0
-    t0 = time.perf_counter()
+    t0 = t_start = t_heard = time.perf_counter()
     E, g, H = fun(x)
     t_eval += time.perf_counter() - t0
     res = float(np.max(np.abs(g)))
@@ -241,6 +244,10 @@ def newton(
         history.append({"energy": E, "residual": res, "alpha": alpha, "shift": shift, "capped": capped})
         log.debug("  newton %3d  E = %.9g  |g| = %.3e  alpha = %.3g  shift = %.2g",
                   it + 1, E, res, alpha, shift)
+        if time.perf_counter() - t_heard > PROGRESS_S:  # a heartbeat on long stages
+            t_heard = time.perf_counter()
+            log.info("  ... %d Newton iterations, |g|_inf = %.3g (target %.3g), %.0f s in this stage",
+                     it + 1, res, gtol, t_heard - t_start)
     return NewtonResult(x, False, f"not converged in {max_iter} iterations, |g|_inf = {res:.3g}", max_iter,
                         res, E, n_shift, history, t_solve, t_eval)
 

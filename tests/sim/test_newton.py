@@ -64,3 +64,23 @@ def test_negative_pivots_count_the_negative_eigenvalues():
     A = sp.csr_matrix(Q @ np.diag(lam) @ Q.T)
     assert LDLSolver().negative_pivots(A) == 3
     assert LDLSolver().negative_pivots(sp.csr_matrix(Q @ np.diag(np.abs(lam)) @ Q.T)) == 0
+
+
+def test_long_solves_report_progress(caplog, monkeypatch):
+    """A stage can run for minutes without a line on stderr (N=13 l=60 w=14.3 --holes: over
+    5 min, 2026-12-13); newton() logs a heartbeat every PROGRESS_S seconds.  With it at 0, each
+    iteration of a quartic's minimisation (Newton converges linearly there) reports."""
+    import importlib
+    import logging
+
+    mod = importlib.import_module("sim.newton")
+    monkeypatch.setattr(mod, "PROGRESS_S", 0.0)
+
+    def fun(x):
+        return 0.25 * float(np.sum(x**4)), x**3, sp.diags(3 * x**2 + 1e-12).tocsr()
+
+    with caplog.at_level(logging.INFO, logger="creaselab.sim"):
+        res = newton(fun, lambda x: fun(x)[0], np.array([1.0, -2.0]), gtol=1e-6, max_iter=200)
+    assert res.success and res.nit > 5
+    beats = [r.getMessage() for r in caplog.records if "Newton iterations" in r.getMessage()]
+    assert len(beats) == res.nit and beats[-1].startswith(f"  ... {res.nit} Newton iterations")
