@@ -161,7 +161,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     free_z = np.setdiff1d(np.arange(mesh.n_vertices) * 3 + 2, model.fixed)
     x.ravel()[free_z] += imperfection * rng.uniform(-1.0, 1.0, len(free_z))
     gtol = GTOL_REL * model.k * max(math.pi - pattern.psi0, 1e-3)
-    max_step = _max_step(mesh, pattern.w)
+    max_step = _max_step(mesh, pattern)
     log.info("simulate: N=%d l=%g w=%g mm, %s model, %d nodes, %d free DOFs", pattern.N, pattern.l,
              pattern.w, "half" if model.is_half else "full", mesh.n_vertices, model.n_dofs)
     stages_log = []
@@ -200,7 +200,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             if mirror_check and model.is_half and check_stability and 2 * model.n_dofs <= max_dofs_stability:
                 full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
                 symmetry["checked_stages"] += 1
-                xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern.w),
+                xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern),
                                              deadline)
                 if r2 is not None:  # the symmetric path is a saddle: fold on in the full model
                     symmetry.update(info)
@@ -210,7 +210,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     t_eval += r2.t_eval
                     escapes += 1
                     solver = LDLSolver()
-                    max_step = _max_step(mesh, pattern.w)
+                    max_step = _max_step(mesh, pattern)
         stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": res.nit,
                            "residual": res.residual_norm, "success": res.success})
         log.info("stage central %3.0f%% transverse %3.0f%%: %s (%d its)", 100 * stage[0], 100 * stage[1],
@@ -227,10 +227,26 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                      time.perf_counter() - t_start, symmetry)
 
 
-def _max_step(mesh: Mesh, w: float) -> float:
+def _max_step(mesh: Mesh, pattern: Pattern) -> float:
     """Largest change of one coordinate per Newton step, mm: a quarter of the smallest
-    element on shell meshes, a quarter of the face width on the coarse mesh."""
-    return 0.25 * float(np.min(np.diff(mesh.ys))) if mesh.cells == "diagonal" else 0.25 * w
+    element on shell meshes, a quarter of the face width on the coarse mesh; with holes at
+    the vertices, a quarter of the hole radius when that is larger.
+
+    A holes mesh's smallest elements ring the holes (r/3 to r/12), where the sheet moves nearly
+    rigidly, and a cap at a quarter of them held every step of a stage to tens of um while the
+    free edges travel millimetres.  Measured 2026-12-13 (N=3 l=12 w=10, holes, half model; the
+    cap at r/4 against the smallest element): t = 0.3 at h_min = r/3, r/6, r/12: 266 -> 148,
+    446 -> 158, and 162 iterations at r/12, t = 0.1 at r/6: 1267 -> 281 iterations (111 -> 31
+    s), every R the same to the digits printed (63.632, 65.674, 65.228, 68.443 mm) and the
+    energies equal (71.398692, 63.485251 N mm at t = 0.3).  Shell meshes without holes keep the
+    smallest element: there a larger cap reached other equilibria (docs/sim.md, 'Known
+    limits')."""
+    if mesh.cells != "diagonal":
+        return 0.25 * pattern.w
+    h = float(np.min(np.diff(mesh.ys)))
+    if mesh.used is not None:  # holes
+        h = max(h, pattern.hole_radius)
+    return 0.25 * h
 
 
 def _saddle_threshold(model: Model) -> tuple[float, float]:
