@@ -173,7 +173,7 @@ def newton(
     gtol: float,
     max_iter: int = 100,
     solve: Callable = superlu_solve,
-    max_step: float | None = None,
+    max_step: float | Callable | None = None,
     deadline: float | None = None,
 ) -> NewtonResult:
     """Minimise an energy by Newton's method.
@@ -191,8 +191,9 @@ def newton(
     max_iter : int
     solve : callable
         ``solve(H, b) -> x``, a sparse direct solver.
-    max_step : float, optional
-        Largest change of one coordinate per iteration (same unit as x).
+    max_step : float or callable, optional
+        Largest change of one coordinate per iteration (same unit as x), or
+        ``max_step(d) -> factor``: the largest fraction of the step d allowed (capped at 1).
     deadline : float, optional
         ``time.perf_counter()`` value after which the iteration stops (not converged).
     """
@@ -220,7 +221,10 @@ def newton(
         t_solve += time.perf_counter() - t0
         n_shift += shift > 0
         capped = 1.0
-        if max_step is not None:
+        if callable(max_step):
+            capped = min(1.0, float(max_step(d)))
+            d *= capped
+        elif max_step is not None:
             big = np.max(np.abs(d))
             if big > max_step:
                 capped = max_step / big

@@ -227,26 +227,41 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                      time.perf_counter() - t_start, symmetry)
 
 
-def _max_step(mesh: Mesh, pattern: Pattern) -> float:
-    """Largest change of one coordinate per Newton step, mm: a quarter of the smallest
-    element on shell meshes, a quarter of the face width on the coarse mesh; with holes at
-    the vertices, a quarter of the hole radius when that is larger.
+#: holes meshes: the largest change of an edge's end-to-end vector per Newton step, as a
+#: fraction of the edge's rest length (sim.simulate._max_step)
+REL_STEP = 0.25
+
+
+def _max_step(mesh: Mesh, pattern: Pattern):
+    """Step cap of the Newton iterations: a quarter of the smallest element for the largest
+    change of one coordinate on shell meshes, a quarter of the face width on the coarse mesh;
+    with holes at the vertices, ``cap(d)`` limiting every edge's relative displacement
+    |d_i - d_j| / |X_i - X_j| to REL_STEP instead (a rotation of up to ~0.25 rad per step).
 
     A holes mesh's smallest elements ring the holes (r/3 to r/12), where the sheet moves nearly
-    rigidly, and a cap at a quarter of them held every step of a stage to tens of um while the
-    free edges travel millimetres.  Measured 2026-12-13 (N=3 l=12 w=10, holes, half model; the
-    cap at r/4 against the smallest element): t = 0.3 at h_min = r/3, r/6, r/12: 266 -> 148,
-    446 -> 158, and 162 iterations at r/12, t = 0.1 at r/6: 1267 -> 281 iterations (111 -> 31
-    s), every R the same to the digits printed (63.632, 65.674, 65.228, 68.443 mm) and the
-    energies equal (71.398692, 63.485251 N mm at t = 0.3).  Shell meshes without holes keep the
-    smallest element: there a larger cap reached other equilibria (docs/sim.md, 'Known
-    limits')."""
+    rigidly, and a cap at a quarter of them held every step to tens of um while the free edges
+    travel millimetres: the N=13 l=60 w=14.3 ``--holes`` first stage ran 292 iterations in 247
+    s without converging; with the relative cap it converges in 93.  Measured 2026-12-13 on N=3
+    l=12 w=10, holes, half model (iterations with the smallest-element cap / a quarter of the
+    hole radius / the relative cap): t = 0.3 at h_min = r/3: 266 / 159 / 142, at r/6: 446 /
+    165 / 152; t = 0.1 at r/6: 1267 / 301 / 246 (111 / 33 / 31 s); R the same to the digits
+    printed (63.632, 65.674, 68.443 mm) and the energies equal (71.398692, 63.485251, 4.504109
+    N mm).  Shell meshes without holes keep the smallest-element cap: there a larger cap
+    reached other equilibria (docs/sim.md, 'Known limits')."""
     if mesh.cells != "diagonal":
         return 0.25 * pattern.w
-    h = float(np.min(np.diff(mesh.ys)))
-    if mesh.used is not None:  # holes
-        h = max(h, pattern.hole_radius)
-    return 0.25 * h
+    if mesh.used is None:
+        return 0.25 * float(np.min(np.diff(mesh.ys)))
+    e = np.unique(np.sort(np.concatenate([mesh.faces[:, [0, 1]], mesh.faces[:, [1, 2]], mesh.faces[:, [2, 0]]]),
+                          axis=1), axis=0)
+    L = np.linalg.norm(mesh.vertices[e[:, 1]] - mesh.vertices[e[:, 0]], axis=1)
+
+    def cap(d: np.ndarray) -> float:
+        d = d.reshape(-1, 3)
+        rel = float(np.max(np.linalg.norm(d[e[:, 1]] - d[e[:, 0]], axis=1) / L))
+        return 1.0 if rel <= REL_STEP else REL_STEP / rel
+
+    return cap
 
 
 def _saddle_threshold(model: Model) -> tuple[float, float]:

@@ -84,3 +84,24 @@ def test_long_solves_report_progress(caplog, monkeypatch):
     assert res.success and res.nit > 5
     beats = [r.getMessage() for r in caplog.records if "Newton iterations" in r.getMessage()]
     assert len(beats) == res.nit and beats[-1].startswith(f"  ... {res.nit} Newton iterations")
+
+
+def test_a_callable_step_cap_scales_each_step():
+    """max_step may be a function of the step (sim.simulate._max_step on holes meshes: every
+    edge's relative displacement); its factor, capped at 1, scales each Newton step."""
+    def fun(x):
+        return 0.5 * float(x @ x), x.copy(), sp.identity(len(x), format="csr")
+
+    seen = []
+
+    def cap(d):
+        seen.append(float(np.max(np.abs(d))))
+        return 0.5 if seen[-1] > 0.1 else 7.0
+
+    x0 = np.array([1.0, -2.0, 0.5])
+    res = newton(fun, lambda x: fun(x)[0], x0, gtol=1e-12, max_iter=100, max_step=cap)
+    assert res.success
+    caps = [h["capped"] for h in res.history]
+    # a quadratic: the full Newton step would finish in one; halved steps until |d| <= 0.1
+    assert caps[:4] == [0.5] * 4 and caps[-1] == 1.0
+    np.testing.assert_allclose(res.x, 0.0, atol=1e-12)
