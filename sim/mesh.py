@@ -96,7 +96,7 @@ class Mesh:
     def h_min(self) -> float:
         """Smallest grid spacing, mm: on shell meshes the elements at the creases (5-10% above
         the nominal h_min: graded_nodes spaces by the size field's mean over each interval),
-        on the coarse mesh the face width."""
+        on the coarse mesh the shorter side of a face."""
         return float(min(np.min(np.diff(self.xs)), np.min(np.diff(self.ys))))
 
     @property
