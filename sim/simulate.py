@@ -20,7 +20,7 @@ from accordion.pattern import Pattern
 
 from .assembly import Model, build_model, evaluate
 from .boundary import rigid_constraints
-from .mesh import Mesh, accordion_mesh
+from .mesh import Mesh, _hinges, accordion_mesh
 from .newton import LDLSolver, NewtonResult, newton
 from .protocol import folding_stages, substages
 
@@ -252,8 +252,8 @@ def _max_step(mesh: Mesh, pattern: Pattern):
         return 0.25 * pattern.w
     if mesh.used is None:
         return 0.25 * float(np.min(np.diff(mesh.ys)))
-    e = np.unique(np.sort(np.concatenate([mesh.faces[:, [0, 1]], mesh.faces[:, [1, 2]], mesh.faces[:, [2, 0]]]),
-                          axis=1), axis=0)
+    inner, boundary = _hinges(mesh.faces, mesh.n_vertices)
+    e = np.vstack([inner[:, :2], boundary[:, :2]])  # every edge once
     L = np.linalg.norm(mesh.vertices[e[:, 1]] - mesh.vertices[e[:, 0]], axis=1)
 
     def cap(d: np.ndarray) -> float:
