@@ -20,8 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from accordion.pattern import Pattern
-from sim.observables import full_sheet, measure_R, psi_edge, twist_profile
-from sim.regime import classify_regime
+from sim.cli import summarize
 from sim.simulate import simulate
 
 OUT = Path(__file__).parent / "results"
@@ -34,17 +33,13 @@ def run(N: int, l: float, w: float, t: float, div: float) -> dict:
     h_min = p.hole_radius / div
     t0 = time.perf_counter()
     res = simulate(p, half=True, holes=True, sizes=(h_min, w / 3.0), mirror_check=False, timeout=1800)
-    model = res.model
-    ok = bool(res.success)
-    reg = {}
-    if ok:
-        x, X, _, _ = full_sheet(res)
-        reg = classify_regime(x, X, p, twist_profile(res))
+    wall = round(time.perf_counter() - t0, 1)
+    s = summarize(res, "sizes") if res.success else {}
+    reg = s.get("regime_evidence", {})
     return {"N": N, "l_mm": l, "w_mm": w, "t_mm": t, "h_min_div": div, "h_min_mm": h_min,
-            "n_dofs": model.n_dofs, "converged": ok, "R_mm": measure_R(res)[0].R if ok else None,
-            "psi_edge_dev2_deg2": psi_edge(res)["psi_edge_dev2_deg2"] if ok else None,
-            "newton_iterations": res.newton_iterations, "wall_s": round(time.perf_counter() - t0, 1),
-            "regime": reg.get("regime"), "edge_out_of_plane": reg.get("edge_out_of_plane"),
+            "n_dofs": res.model.n_dofs, "converged": bool(res.success), "R_mm": s.get("R_mm"),
+            "psi_edge_dev2_deg2": s.get("psi_edge_dev2_deg2"), "newton_iterations": res.newton_iterations,
+            "wall_s": wall, "regime": reg.get("regime"), "edge_out_of_plane": reg.get("edge_out_of_plane"),
             "twist_contrast": reg.get("twist_contrast")}
 
 
