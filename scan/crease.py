@@ -85,8 +85,12 @@ MAX_SECTION_RMS = 2.0
 #: continuous two-line fit, :func:`_kink_search`) ...
 LOCAL_CORE_SPACINGS = 3.0
 LOCAL_SLAB_SPACINGS = 3.0
-#: ... unless the wide flank fits' apex is within this many standard errors of it.
+#: ... unless the wide flank fits' apex is within this many standard errors of it, both
+#: across the ridge and in height (:func:`_cross_section`).
 WIDE_AGREE = 3.0
+#: A cross-section with no point within this many spacings (across the ridge) of the wide
+#: fits' apex has a hole there and gives no apex.
+HOLE_SPACINGS = 1.5
 #: Momentum of the trace direction (weight of the previous direction).
 MOMENTUM = 0.7
 #: Seeds tried per sign (raw traces), and how many of the best raw traces are refined.
@@ -406,7 +410,8 @@ def _kink_search(a, b, centre, reach, win, step):
     crease; a window that straddles the true apex is the only one whose both sides are
     straight.
 
-    Returns (a0, b0, rms, standard error of a0) or None when no trial is a ridge."""
+    Returns (a0, b0, rms, standard error of a0, standard error of b0) or None when no
+    trial is a ridge."""
     grid = np.arange(centre - reach, centre + reach + 0.5 * step, step)
     # every trial at once through the 3x3 normal equations (the two hinge columns are
     # disjoint, so their cross term is zero); b is centred for the residual sums
@@ -442,14 +447,19 @@ def _kink_search(a, b, centre, reach, win, step):
     b0 = float(coef[0] + b.mean() + (coef[1] if a0 > grid[i] else coef[2]) * (a0 - grid[i]))
     rms = math.sqrt(scores[i])
     se = 2.0 * rms * math.sqrt(1.0 / max(n_r[i], 1) + 1.0 / max(n_l[i], 1)) / float(coef[2] - coef[1])
-    return a0, b0, rms, se
+    # the height's standard error: the hinge model's intercept at a0 over the window's points
+    d = a - a0
+    m = np.abs(d) < win
+    X = np.column_stack([np.ones(int(m.sum())), np.maximum(d[m], 0.0), np.minimum(d[m], 0.0)])
+    se_b = rms * math.sqrt(max(float(np.linalg.pinv(X.T @ X)[0, 0]), 0.0))
+    return a0, b0, rms, se, se_b
 
 
 def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     """Apex of the fold at p in the slab across tangent t: the hinge fit next to the apex
     (:func:`_kink_search`), or the intersection of line fits to the whole flanks where the
-    two agree.  Returns (apex or None, bend in degrees, rms of the flank line fits, rms of
-    the hinge fit)."""
+    two agree (across the ridge and in height).  Returns (apex or None, bend in degrees,
+    rms of the flank line fits, rms of the hinge fit)."""
     slab = max(1.5 * spacing, 0.05 * rho)
     a_in = 2.0 * spacing
     up = _unit(up - (up @ t) * t)
@@ -498,14 +508,23 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     Xk = X0[np.abs(along) < thick]
     if along.max() < 0.8 * thick or along.min() > -0.8 * thick:
         Xk = X  # cut by the sheet's end: the thin slab only
+    if not np.any(np.abs(Xk @ e1 - a_star) <= HOLE_SPACINGS * spacing):
+        # a hole at the apex: the hinge fit finds a false apex on the hole's rim (a hole on
+        # the crease of a simulated N=7 l=25 w=10 scan: a run of apexes up to 2.7 mm off,
+        # smooth enough to pass the despiking) - no apex here; the crease is bridged from
+        # the sections either side
+        return None, bend, rms, math.nan
     kink = _kink_search(Xk @ e1, Xk @ up, a_star, 0.5 * rho, LOCAL_CORE_SPACINGS * spacing, 0.5 * spacing)
     if kink is None:
         return p + a_star * e1 + b_star * up, bend, rms, math.nan
-    a_k, b_k, local_rms, se = kink
-    if abs(a_star - a_k) < WIDE_AGREE * se:
+    a_k, b_k, local_rms, se, se_b = kink
+    if abs(a_star - a_k) < WIDE_AGREE * se and abs(b_star - b_k) < WIDE_AGREE * se_b:
         # the wide fits agree with the points next to the apex: the flanks are straight
         # across the whole cross-section (idealised folds, flat faces) and the wide fits,
-        # using the most points, are the more precise
+        # using the most points, are the more precise.  Both coordinates: on a symmetric
+        # fold whose faces bend away from the crease the wide lines meet above the apex
+        # at the right a (simulated N=7 l=50 w=12, regime II: 1 mm high mid-face; tested
+        # on a alone, noise 0.1 mm made se wide enough to pass and R read 2.5% off)
         return p + a_star * e1 + b_star * up, bend, rms, local_rms
     return p + a_k * e1 + b_k * up, bend, rms, local_rms
 

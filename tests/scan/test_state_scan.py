@@ -208,3 +208,36 @@ def test_free_edge_tips_found_off_their_creases_do_not_decide_buckling(long_stat
 
     for lo, hi in ev["tip_chord_over_w"]:
         assert lo < MIN_TIP_CHORD or hi > TIP_CHORD_SPREAD * lo
+
+
+@pytest.fixture(scope="module")
+def bent_face_state():
+    """The simulated N=7 l=50 w=12 Psi0=110 state (regime II): its faces bend away from
+    the crease, steep next to it and flatter 3-5 mm out."""
+    sim = run_simulation(Pattern.from_mm_deg(7, 50.0, 12.0, psi0_deg=110.0), "medium", h_mm=12.0 / 1.5)
+    assert sim is not None
+    return sim
+
+
+@pytest.mark.parametrize("seed", [21, 23, 28])
+def test_faces_that_bend_away_from_the_crease_do_not_bias_R(bent_face_state, tmp_path, capsys, seed):
+    """Where the cross-section's wide flank lines met at the right lateral position but
+    above the apex, their apex was taken (only the lateral position was compared with the
+    hinge fit next to the apex): R +1.8, +2.4, +2.5% on these seeds (all eight seeds
+    21-28: +0.9 to +2.5%).  Measured with the height compared too: +0.19, +0.11, +0.04%
+    (seeds 21-28: -0.05 to +0.71%); crease median 0.06-0.08 mm and max 0.16-0.46 mm on
+    seeds 21-28, against 0.06-0.15 and 0.60-1.38 mm before."""
+    from scipy.spatial import cKDTree
+
+    s = bent_face_state
+    A = scan_of_state(s.vertices, s.faces, s.rest_vertices, s.crease, 7, 12.0, 50.0, spacing=0.6, noise=0.1,
+                      rng=np.random.default_rng(seed))
+    path = tmp_path / "bent.ply"
+    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
+    code = main([str(path), "--N", "7", "--w-mm", "12", "--l-mm", "50", "--json", "--quiet"])
+    r = json.loads(capsys.readouterr().out)
+    assert code == 0, r.get("error")
+    assert r["R_mm"] == pytest.approx(A.R, rel=0.01)
+    d = cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0]
+    assert np.median(d) < 0.12
+    assert d.max() < 0.6
