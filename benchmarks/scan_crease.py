@@ -47,6 +47,16 @@ STATES = [  # (N, l, w, Psi0)
     # added 2026-12-13 as a validation geometry after the crease's end handling had been
     # tuned on the two above (docs/scan_accuracy.md, "The ends, and a validation set")
     (9, 40.0, 12.0, 90.0),
+    # added 2026-12-13 (fifth session): six geometries the tracer had not seen, whose
+    # seeds 21-28 and 31-38 found and checked the two cross-section fixes of that day
+    # (docs/scan_accuracy.md, "Faces that bend, holes at the apex"); the rows here are
+    # seeds 1-10, not used then
+    (7, 50.0, 12.0, 110.0),
+    (11, 30.0, 10.0, 100.0),
+    (5, 20.0, 14.3, 90.0),
+    (9, 20.0, 10.0, 120.0),
+    (5, 45.0, 12.0, 80.0),
+    (13, 40.0, 8.0, 100.0),
 ]
 IDEAL = [
     {},
