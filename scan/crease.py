@@ -522,8 +522,8 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
         # the wide fits agree with the points next to the apex: the flanks are straight
         # across the whole cross-section (idealised folds, flat faces) and the wide fits,
         # using the most points, are the more precise.  Both coordinates: on a symmetric
-        # fold whose faces bend away from the crease the wide lines meet above the apex
-        # at the right a (simulated N=7 l=50 w=12, regime II: 1 mm high mid-face; tested
+        # fold whose faces flatten away from the crease the wide lines meet below the apex
+        # at the right a (simulated N=7 l=50 w=12, regime II: ~1 mm low mid-face; tested
         # on a alone, noise 0.1 mm made se wide enough to pass and R read 2.5% off)
         return p + a_star * e1 + b_star * up, bend, rms, local_rms
     return p + a_k * e1 + b_k * up, bend, rms, local_rms
