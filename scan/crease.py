@@ -508,13 +508,14 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     Xk = X0[np.abs(along) < thick]
     if along.max() < 0.8 * thick or along.min() > -0.8 * thick:
         Xk = X  # cut by the sheet's end: the thin slab only
-    if not np.any(np.abs(Xk @ e1 - a_star) <= HOLE_SPACINGS * spacing):
+    ak = Xk @ e1
+    if not np.any(np.abs(ak - a_star) <= HOLE_SPACINGS * spacing):
         # a hole at the apex: the hinge fit finds a false apex on the hole's rim (a hole on
         # the crease of a simulated N=7 l=25 w=10 scan: a run of apexes up to 2.7 mm off,
         # smooth enough to pass the despiking) - no apex here; the crease is bridged from
         # the sections either side
         return None, bend, rms, math.nan
-    kink = _kink_search(Xk @ e1, Xk @ up, a_star, 0.5 * rho, LOCAL_CORE_SPACINGS * spacing, 0.5 * spacing)
+    kink = _kink_search(ak, Xk @ up, a_star, 0.5 * rho, LOCAL_CORE_SPACINGS * spacing, 0.5 * spacing)
     if kink is None:
         return p + a_star * e1 + b_star * up, bend, rms, math.nan
     a_k, b_k, local_rms, se, se_b = kink

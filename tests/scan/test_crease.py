@@ -246,6 +246,15 @@ def test_trim_ends_drops_apexes_pulled_off_the_crease_and_keeps_a_turning_end():
     assert np.array_equal(_trim_ends(bent, rho), bent)
 
 
+def _section_at_origin(P):
+    """scan.crease._cross_section of the points P at (0, 0.2, 0.3), across x, up z (support
+    6.6 mm, spacing 0.6 mm): (apex or None, bend, flank rms, hinge rms)."""
+    from scan.crease import _cross_section
+
+    return _cross_section(P, cKDTree(P), np.array([0.0, 0.2, 0.3]), np.array([1.0, 0, 0]),
+                          np.array([0.0, 0, 1.0]), 6.6, 0.6)
+
+
 def _ridge_slab(profile, noise, seed):
     """Points of a straight ridge along x (apex on the x axis, height z = profile(|y|)),
     0.6 mm grid over x in [-3, 3], y in [-10, 10], isotropic noise (mm)."""
@@ -263,11 +272,8 @@ def test_cross_section_apex_where_the_faces_bend_away_from_the_crease(seed):
     apex must win: before the apex's height was compared too, noise 0.1 mm made the lateral
     agreement pass and the wide apex was returned on seeds 2 and 4 (1.09 and 1.03 mm low),
     which read R 2.5% off on scans of that state.  Measured now: at most 0.16 mm low."""
-    from scan.crease import _cross_section
-
     P = _ridge_slab(lambda u: -np.where(u < 3.0, u, 3.0 + 0.5 * (u - 3.0)), 0.1, seed)
-    apex, bend, _, _ = _cross_section(P, cKDTree(P), np.array([0.0, 0.2, 0.3]), np.array([1.0, 0, 0]),
-                                      np.array([0.0, 0, 1.0]), 6.6, 0.6)
+    apex, bend, _, _ = _section_at_origin(P)
     assert apex is not None and bend > 45.0  # a fold (the wide lines: 59-62 deg)
     assert abs(apex[2]) < 0.3 and abs(apex[1]) < 0.3
 
@@ -277,11 +283,8 @@ def test_cross_section_apex_of_a_straight_fold_uses_the_whole_flanks(seed):
     """Straight flanks: the wide fits agree with the hinge fit in both coordinates and,
     using every point, are the more precise (measured: within 0.063 mm in height and
     0.042 mm across, seeds 0-4; unchanged by the height comparison)."""
-    from scan.crease import _cross_section
-
     P = _ridge_slab(lambda u: -u, 0.1, seed)
-    apex, _, _, _ = _cross_section(P, cKDTree(P), np.array([0.0, 0.2, 0.3]), np.array([1.0, 0, 0]),
-                                   np.array([0.0, 0, 1.0]), 6.6, 0.6)
+    apex, _, _, _ = _section_at_origin(P)
     assert abs(apex[2]) < 0.1 and abs(apex[1]) < 0.1
 
 
@@ -291,12 +294,9 @@ def test_cross_section_through_a_hole_at_the_apex_gives_no_apex(centre_y, has_ap
     hinge fit then found a false apex on the hole's rim (on a simulated N=7 l=25 w=10
     scan a run of such apexes up to 2.7 mm off passed the despiking).  The section gives
     no apex there; a hole on a flank leaves the apex as it was."""
-    from scan.crease import _cross_section
-
     P = _ridge_slab(lambda u: -u, 0.05, 0)
     P = P[np.hypot(P[:, 0], P[:, 1] - centre_y) > 2.5]
-    apex, _, _, _ = _cross_section(P, cKDTree(P), np.array([0.0, 0.2, 0.3]), np.array([1.0, 0, 0]),
-                                   np.array([0.0, 0, 1.0]), 6.6, 0.6)
+    apex, _, _, _ = _section_at_origin(P)
     assert (apex is not None) == has_apex
     if has_apex:
         assert abs(apex[2]) < 0.1 and abs(apex[1]) < 0.1
