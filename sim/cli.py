@@ -113,8 +113,13 @@ def _auto(pattern, args, half):
         if left is not None and left <= 0:
             stopped = f"the --timeout of {args.timeout:g} s was spent before {label}"
             break
+        # with holes each level after the first starts from the one before (mesh sequencing,
+        # sim.transfer): N=3 l=12 w=10 t=0.3 at r/6: 6 Newton iterations instead of 152, the
+        # same equilibrium; without holes R moves by 5-20% between the levels and the levels
+        # keep the protocol (their states would differ from those of the sweeps and benchmarks)
+        start = prev[0] if args.holes and prev is not None else None
         res = simulate(pattern, resolution or "medium", h_mm=None if sizes else h_mm, sizes=sizes, timeout=left,
-                       **_simulate_kw(args, pattern, half))
+                       start=start, **_simulate_kw(args, pattern, half))
         if not res.success:
             if prev is None:
                 return res, label, f"auto: {label} did not converge", h_mm, None
@@ -122,7 +127,8 @@ def _auto(pattern, args, half):
                        else f"{label} did not converge ({res.message})")
             break
         R = measure_R(res)[0].R
-        chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs)")
+        chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs"
+                     + (", from the level before" if res.start and not res.start["fallback"] else "") + ")")
         log.info("auto: %s", chain[-1])
         if prev is not None and abs(R - prev[3]) <= AUTO_RTOL * abs(R):
             change = 100 * abs(R - prev[3]) / abs(R)
@@ -242,6 +248,7 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
         "residual_norm_N": float(res.residual_norm),
         "saddle_escapes": int(res.saddle_escapes),
         "symmetry": res.symmetry,
+        "mesh_sequencing": res.start,
         "psi_edge_deg": pe["psi_edge_deg"],
         "twist": twist,
         "regime_evidence": regime,

@@ -9,6 +9,7 @@ is a saddle, and the solver is restarted from the state pushed along that eigenv
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -58,6 +59,10 @@ class SimResult:
         Per stage: s_central, s_transverse, nit, residual, success.
     saddle_escapes : int
     t_solve, t_eval, elapsed : float, s
+    start : dict or None
+        When the folding started from another mesh's equilibrium (``simulate(start=...)``,
+        mesh sequencing): that mesh's ``n_dofs`` and ``h_min_mm``, and ``fallback`` True when
+        Newton did not converge from it and the protocol was run from flat instead.
     symmetry : dict or None
         For a half model: its mirror-symmetric states checked in the full model after every
         stage (:func:`_mirror_check`): ``checked_stages``, ``broken`` and, when the symmetric
@@ -81,6 +86,7 @@ class SimResult:
     t_eval: float = 0.0
     elapsed: float = 0.0
     symmetry: dict | None = None
+    start: dict | None = None
 
     def __bool__(self) -> bool:
         return bool(self.success)
@@ -110,7 +116,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              max_iter: int = 500, timeout: float | None = None, imperfection: float = 1e-3,
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
              model: Model | None = None, holes: bool = False, mirror_check: bool = True,
-             crease_strain: float = 0.0, sizes: tuple[float, float] | None = None) -> SimResult:
+             crease_strain: float = 0.0, sizes: tuple[float, float] | None = None,
+             start: SimResult | None = None) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -149,17 +156,41 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     sizes : (h_min, h_max), mm, optional
         Explicit element sizes at the creases and inside the faces, instead of
         ``resolution`` / ``h_mm`` (a refinement study, ``--holes --resolution auto``).
+    start : SimResult, optional
+        A converged, fully folded equilibrium of the same pattern on another (coarser) mesh:
+        mesh sequencing (:mod:`sim.transfer`).  It is interpolated onto this mesh and only
+        the last stage (1, 1) is solved (with the stability and mirror checks); a state that
+        left the half model makes this one full.  If Newton does not converge from it, the
+        protocol runs from flat (``SimResult.start['fallback']``).  The start fixes the
+        branch: on a sheet with several equilibria this one continues the start's, which the
+        whole protocol on this mesh need not reach (docs/sim.md).
     """
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
     if model is not None:
         mirror_check = False  # a hand-made model: no full counterpart to build
+    if start is not None and not start.model.is_half:
+        half = False
     model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, sizes)
     mesh = model.mesh
-    rng = np.random.default_rng(seed)
-    x = mesh.vertices.copy()
-    free_z = np.setdiff1d(np.arange(mesh.n_vertices) * 3 + 2, model.fixed)
-    x.ravel()[free_z] += imperfection * rng.uniform(-1.0, 1.0, len(free_z))
+    if start is not None:
+        from .transfer import transfer_state
+
+        if start.pattern != pattern:
+            raise ValueError("start must be an equilibrium of the same pattern")
+        if not (start.success and start.stages and start.stages[-1]["s_central"] == 1.0
+                and start.stages[-1]["s_transverse"] == 1.0):
+            raise ValueError("start must be a converged, fully folded SimResult")
+        x = transfer_state(start.x, start.mesh, mesh, pattern, model.fixed)
+        stages = [(1.0, 1.0)]
+        start_info = {"n_dofs": int(start.model.n_dofs), "h_min_mm": float(start.mesh.h_min), "fallback": False}
+    else:
+        rng = np.random.default_rng(seed)
+        x = mesh.vertices.copy()
+        free_z = np.setdiff1d(np.arange(mesh.n_vertices) * 3 + 2, model.fixed)
+        x.ravel()[free_z] += imperfection * rng.uniform(-1.0, 1.0, len(free_z))
+        stages = folding_stages(n_steps)
+        start_info = None
     gtol = GTOL_REL * model.k * max(math.pi - pattern.psi0, 1e-3)
     max_step = _max_step(mesh, pattern)
     log.info("simulate: N=%d l=%g w=%g mm, %s model, %d nodes, %d free DOFs", pattern.N, pattern.l,
@@ -173,7 +204,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     solver = LDLSolver()  # one symbolic factorisation for the whole folding
     full = None  # the full model, built when a half model's state is checked against it
     symmetry = {"checked_stages": 0, "broken": False} if (mirror_check and model.is_half) else None
-    for stage in folding_stages(n_steps):
+    for stage in stages:
         todo = [stage]
         depth = 0
         while todo:
@@ -182,7 +213,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             nit += res.nit
             t_solve += res.t_solve
             t_eval += res.t_eval
-            if not res.success and depth < 3 and "timeout" not in res.message:
+            if not res.success and depth < 3 and "timeout" not in res.message and start is None:
                 depth += 1
                 log.info("  stage %s failed (%s); splitting it", _fmt(target), res.message)
                 todo = substages(prev, target, 2) + todo
@@ -218,13 +249,23 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         if not res.success:
             x = res.x.reshape(-1, 3)
             break
+    if start is not None and not res.success and "timeout" not in res.message:
+        log.info("simulate: Newton did not converge from the start state (%s); folding from flat", res.message)
+        left = None if deadline is None else deadline - time.perf_counter()
+        again = simulate(pattern, resolution, h_mm=h_mm, half=half, k=k, n_steps=n_steps, max_iter=max_iter,
+                         timeout=left, imperfection=imperfection, seed=seed, check_stability=check_stability,
+                         max_dofs_stability=max_dofs_stability, model=model if not mirror_check else None,
+                         holes=holes, mirror_check=mirror_check, crease_strain=crease_strain, sizes=sizes)
+        start_info["fallback"] = True
+        return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
+                                   elapsed=time.perf_counter() - t_start, start=start_info)
     ev = evaluate(model, x, 1.0, 1.0, order=0)
     factor = 2.0 if model.is_half else 1.0
     energy = {kk: factor * v for kk, v in ev.by_kind.items()}
     energy["total"] = factor * ev.energy
     return SimResult(pattern, mesh, model, np.asarray(x).reshape(-1, 3), bool(res.success), res.message,
                      nit, res.residual_norm, energy, stages_log, escapes, t_solve, t_eval,
-                     time.perf_counter() - t_start, symmetry)
+                     time.perf_counter() - t_start, symmetry, start_info)
 
 
 #: holes meshes: the largest change of an edge's end-to-end vector per Newton step, as a

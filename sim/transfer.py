@@ -1,0 +1,125 @@
+"""Carry an equilibrium from one mesh of a pattern onto another (mesh sequencing).
+
+A converged state on a coarser mesh, interpolated onto a finer one, is a start close to the
+finer mesh's equilibrium, so Newton there needs a few tens of iterations instead of the
+hundreds of the whole folding protocol (nested iteration: solve on a coarse grid, prolong,
+correct; Bank and Rose 1982, doi:10.1137/0719057, and the "full multigrid" start of Brandt
+1977, doi:10.1090/S0025-5718-1977-0431719-X).  Measured on N=3 l=12 w=10 t=0.1 with holes
+(half model, h_max = w/3): the protocol at h_min = r/6 took 246 iterations and 26.7 s; the
+same mesh started from the r/3 equilibrium took 27 iterations and 3.2 s and reached the same
+state (R = 68.4431 mm both, energies equal to the 7 digits printed).
+
+The interpolation is piecewise linear over each face separately (a Delaunay triangulation of
+the source mesh's nodes in that face, scipy's ``LinearNDInterpolator``), so the fold stays on
+the crease lines, which are mesh lines of both meshes; target nodes outside the source's
+triangulation (the rims of holes cut from coarser triangles) take the nearest source node's
+position.  The result is then moved rigidly onto the target model's supports
+(:func:`sim.boundary.rigid_constraints`): they fix the frame at nodes that the two meshes need
+not share (a hole's edge node on the mirror plane, the central-crease node nearest the
+middle).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+from accordion.pattern import Pattern
+
+from .mesh import Mesh
+
+__all__ = ["transfer_state"]
+
+_TOL = 1e-9  # mm: a node on a face's border belongs to both faces
+
+
+def _mirror_complete(x: np.ndarray, mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rest positions, states and used flags of a half mesh completed by its mirror image."""
+    ym = mesh.mirror_y
+    X = mesh.vertices
+    up = X[:, 1] < ym - _TOL  # the mirror plane's own nodes are not repeated
+    Xm, xm = X[up].copy(), x[up].copy()
+    Xm[:, 1] = 2.0 * ym - Xm[:, 1]
+    xm[:, 1] = 2.0 * ym - xm[:, 1]
+    return np.vstack([X, Xm]), np.vstack([x, xm]), np.concatenate([mesh.in_faces, mesh.in_faces[up]])
+
+
+def _to_supports(x: np.ndarray, X: np.ndarray, fixed: np.ndarray, used: np.ndarray) -> np.ndarray:
+    """``x`` moved by the rigid motion that best puts the fixed DOFs of the ``used`` nodes at
+    their rest values, then every fixed DOF set exactly (the supports only fix the frame)."""
+    fixed_all = np.asarray(fixed, int)
+    fixed = fixed_all[used[fixed_all // 3]]  # not the idle grid nodes inside holes
+    nodes = np.unique(fixed // 3)
+    centre = x[nodes].mean(axis=0)
+
+    def moved(p):
+        return Rotation.from_rotvec(p[:3]).apply(x - centre) + centre + p[3:]
+
+    def resid(p):
+        y = Rotation.from_rotvec(p[:3]).apply(x[nodes] - centre) + centre + p[3:]
+        full = np.zeros_like(x)
+        full[nodes] = y - X[nodes]
+        return full.ravel()[fixed]
+
+    p = least_squares(resid, np.zeros(6), method="lm" if len(fixed) >= 6 else "trf").x
+    out = np.ascontiguousarray(moved(p))  # ravel() below must be a view
+    out.ravel()[fixed_all] = X.ravel()[fixed_all]
+    return out
+
+
+def transfer_state(x: np.ndarray, source: Mesh, target: Mesh, pattern: Pattern,
+                   fixed: np.ndarray | None = None) -> np.ndarray:
+    """Positions for the nodes of ``target`` interpolated from a state of ``source``.
+
+    Parameters
+    ----------
+    x : (n_source, 3) float ndarray, mm
+        A state of the source mesh (an equilibrium, in the frame of its supports).
+    source, target : Mesh
+        Two meshes of ``pattern`` (:func:`sim.mesh.accordion_mesh`), with or without holes.
+        A half source may go onto a full target (completed by its mirror image); a full
+        source onto a half target only keeps the half y <= mirror_y, which is right only
+        for a symmetric state.
+    pattern : Pattern
+    fixed : (f,) int ndarray, optional
+        The target model's fixed DOFs (3 node + component, :func:`sim.boundary.rigid_constraints`):
+        the state is moved rigidly onto them and they are set to their rest values.  Grid
+        nodes inside holes keep their rest positions.
+
+    Returns
+    -------
+    (n_target, 3) float ndarray, mm
+    """
+    x = np.asarray(x, float).reshape(-1, 3)
+    if len(x) != source.n_vertices:
+        raise ValueError(f"the state has {len(x)} nodes, the source mesh {source.n_vertices}")
+    Xs, used = source.vertices, source.in_faces
+    if source.mirror_y is not None and target.mirror_y is None:
+        Xs, x, used = _mirror_complete(x, source)
+    Xt, used_t = target.vertices, target.in_faces
+    out = Xt.copy()
+    l, w = pattern.l, pattern.w
+    n_rows = int(round(np.max(Xt[:, 1]) / w))
+    for xa, xb in ((-l, 0.0), (0.0, l)):
+        for j in range(n_rows):
+            ya, yb = j * w, (j + 1) * w
+            face_t = np.flatnonzero(used_t & _in_box(Xt, xa, xb, ya, yb))
+            if len(face_t) == 0:
+                continue
+            face_s = np.flatnonzero(used & _in_box(Xs, xa, xb, ya, yb))
+            if len(face_s) < 3:
+                raise ValueError(f"the source mesh has no face at x in [{xa:g}, {xb:g}], y in [{ya:g}, {yb:g}] mm")
+            v = LinearNDInterpolator(Xs[face_s, :2], x[face_s])(Xt[face_t, :2])
+            outside = np.isnan(v[:, 0])
+            if outside.any():
+                v[outside] = NearestNDInterpolator(Xs[face_s, :2], x[face_s])(Xt[face_t[outside], :2])
+            out[face_t] = v
+    if fixed is not None and len(fixed):
+        out = _to_supports(out, Xt, fixed, used_t)
+    return out
+
+
+def _in_box(X: np.ndarray, xa: float, xb: float, ya: float, yb: float) -> np.ndarray:
+    return ((X[:, 0] >= xa - _TOL) & (X[:, 0] <= xb + _TOL) & (X[:, 1] >= ya - _TOL) & (X[:, 1] <= yb + _TOL))

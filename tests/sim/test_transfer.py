@@ -1,0 +1,116 @@
+"""Mesh sequencing (sim.transfer, simulate(start=)): an equilibrium carried onto a finer mesh."""
+
+import numpy as np
+import pytest
+
+from accordion.pattern import Pattern
+from sim.boundary import rigid_constraints
+from sim.mesh import accordion_mesh
+from sim.observables import measure_R
+from sim.simulate import simulate
+from sim.transfer import _in_box, transfer_state
+
+P = Pattern(N=3, l=12.0, w=10.0)
+
+
+def _folded(X: np.ndarray, angle: float = 0.7) -> np.ndarray:
+    """A piecewise-affine fold: the half x < 0 turned by ``angle`` about the central crease
+    (the line x = z = 0), the half x > 0 left in place; affine on every face."""
+    out = X.astype(float).copy()
+    left = X[:, 0] < 0
+    out[left, 0] = X[left, 0] * np.cos(angle)
+    out[left, 2] = -X[left, 0] * np.sin(angle)
+    return out
+
+
+@pytest.mark.parametrize("holes", [False, True])
+def test_a_map_affine_on_every_face_is_carried_exactly(holes):
+    # the interpolation is linear within each face: an affine map per face reaches the finer
+    # mesh exactly, holes or not (the supports are left out: on a holes mesh the vertex's
+    # support sits on the hole's rim, on either side of the crease; see the test below)
+    kw = {"holes": holes, "half": True}
+    coarse = accordion_mesh(P, sizes=(P.hole_radius, P.w / 2), **kw)
+    fine = accordion_mesh(P, sizes=(P.hole_radius / 3, P.w / 4), **kw)
+    out = transfer_state(_folded(coarse.vertices), coarse, fine, P)
+    use = fine.in_faces
+    expect = _folded(fine.vertices)
+    rim = np.zeros(len(use), bool)
+    if holes:  # rim nodes of the finer holes outside the coarse triangles take the nearest node's position
+        from scipy.spatial import Delaunay
+
+        inside = np.zeros(len(use), bool)
+        for xa, xb in ((-P.l, 0.0), (0.0, P.l)):
+            for j in range((P.N + 1) // 2):
+                ya, yb = j * P.w, (j + 1) * P.w
+                src = coarse.vertices[coarse.in_faces & _in_box(coarse.vertices, xa, xb, ya, yb), :2]
+                tgt = _in_box(fine.vertices, xa, xb, ya, yb) & use
+                inside[tgt] |= Delaunay(src).find_simplex(fine.vertices[tgt, :2], tol=1e-12) >= 0
+        rim = use & ~inside
+        assert 0 < rim.sum() < 0.05 * use.sum()
+    ok = use & ~rim
+    assert np.max(np.abs(out[ok] - expect[ok])) < 1e-9
+    assert np.max(np.linalg.norm(out[rim] - expect[rim], axis=1), initial=0.0) < 2 * P.hole_radius
+    # idle grid nodes inside the holes stay at rest
+    assert np.array_equal(out[~use], fine.vertices[~use])
+
+
+def test_a_half_state_completes_by_its_mirror_image():
+    half = accordion_mesh(P, h_mm=5.0, half=True)
+    full = accordion_mesh(P, h_mm=2.5, half=False)
+    ym = half.mirror_y
+    out = transfer_state(_folded(half.vertices), half, full, P)
+    expect = _folded(full.vertices)
+    assert np.max(np.abs(out - expect)) < 1e-9
+    assert full.vertices[:, 1].max() == pytest.approx(2 * ym)
+
+
+def test_the_state_is_moved_rigidly_onto_the_supports():
+    # a state displaced by a rigid motion: the fixed DOFs end at their rest values, and the
+    # state is the rigid motion undone (lengths kept), not the fixed DOFs dragged alone
+    from scipy.spatial.transform import Rotation
+
+    mesh = accordion_mesh(P, h_mm=5.0, half=False)
+    fixed = rigid_constraints(mesh, P.l)
+    x = _folded(mesh.vertices)
+    moved = Rotation.from_rotvec([0.05, -0.1, 0.2]).apply(x) + [1.0, -2.0, 3.0]
+    out = transfer_state(moved, mesh, mesh, P, fixed)
+    assert np.array_equal(out.ravel()[fixed], mesh.vertices.ravel()[fixed])
+    assert np.max(np.abs(out - x)) < 1e-8
+
+
+@pytest.fixture(scope="module")
+def sequenced():
+    # t = 0.3 mm: holes of 1.27 mm, cheap to resolve (benchmarks/results/sim_convergence_t0.3.csv)
+    p = Pattern(N=3, l=12.0, w=10.0, t=0.3)
+    r = p.hole_radius
+    kw = {"half": True, "holes": True, "mirror_check": False}
+    coarse = simulate(p, sizes=(r / 3, p.w / 3), **kw)
+    return (p, coarse, simulate(p, sizes=(r / 6, p.w / 3), start=coarse, **kw),
+            simulate(p, sizes=(r / 6, p.w / 3), **kw))
+
+
+def test_a_sequenced_start_reaches_the_protocols_equilibrium(sequenced):
+    # measured 2026-12-13: R = 65.6736 mm both, energies 63.485251 N mm both, 6 Newton
+    # iterations from the r/3 equilibrium against 152 for the protocol from flat
+    _, coarse, seq, proto = sequenced
+    assert seq.success and proto.success
+    assert seq.start == {"n_dofs": coarse.model.n_dofs, "h_min_mm": coarse.mesh.h_min, "fallback": False}
+    assert measure_R(seq)[0].R == pytest.approx(measure_R(proto)[0].R, rel=1e-5)
+    assert seq.energy["total"] == pytest.approx(proto.energy["total"], rel=1e-7)
+    assert seq.newton_iterations < proto.newton_iterations / 5
+    assert len(seq.stages) == 1 and (seq.stages[0]["s_central"], seq.stages[0]["s_transverse"]) == (1.0, 1.0)
+
+
+def test_a_start_newton_cannot_finish_falls_back_to_the_protocol(sequenced):
+    p, coarse, _, _ = sequenced
+    r = p.hole_radius
+    res = simulate(p, sizes=(r / 6, p.w / 3), half=True, holes=True, mirror_check=False, start=coarse, max_iter=2)
+    assert res.start["fallback"] is True
+    assert not res.success  # two iterations per stage cannot fold it from flat either
+    assert len(res.stages) >= 1
+
+
+def test_a_start_must_be_a_folded_equilibrium_of_the_same_pattern(sequenced):
+    p, coarse, _, _ = sequenced
+    with pytest.raises(ValueError, match="same pattern"):
+        simulate(Pattern(N=3, l=12.0, w=10.0, t=0.2), sizes=(0.2, 3.0), half=True, start=coarse)
