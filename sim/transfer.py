@@ -10,10 +10,10 @@ same mesh started from the r/3 equilibrium took 27 iterations and 3.2 s and reac
 state (R = 68.4431 mm both, energies equal to the 7 digits printed).
 
 The interpolation is piecewise linear over each face separately (a Delaunay triangulation of
-the source mesh's nodes in that face, scipy's ``LinearNDInterpolator``), so the fold stays on
-the crease lines, which are mesh lines of both meshes; target nodes outside the source's
-triangulation (the rims of holes cut from coarser triangles) take the nearest source node's
-position.  The result is then moved rigidly onto the target model's supports
+the source mesh's nodes in that face), so the fold stays on the crease lines, which are mesh
+lines of both meshes; target nodes outside the source's triangulation (the rims of holes cut
+from coarser triangles) are extrapolated linearly from a triangle at their nearest source
+node.  The result is then moved rigidly onto the target model's supports
 (:func:`sim.boundary.rigid_constraints`): they fix the frame at nodes that the two meshes need
 not share (a hole's edge node on the mirror plane, the central-crease node nearest the
 middle).
@@ -22,8 +22,8 @@ middle).
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
 from scipy.optimize import least_squares
+from scipy.spatial import Delaunay, cKDTree
 from scipy.spatial.transform import Rotation
 
 from accordion.pattern import Pattern
@@ -111,14 +111,27 @@ def transfer_state(x: np.ndarray, source: Mesh, target: Mesh, pattern: Pattern,
             face_s = np.flatnonzero(used & _in_box(Xs, xa, xb, ya, yb))
             if len(face_s) < 3:
                 raise ValueError(f"the source mesh has no face at x in [{xa:g}, {xb:g}], y in [{ya:g}, {yb:g}] mm")
-            v = LinearNDInterpolator(Xs[face_s, :2], x[face_s])(Xt[face_t, :2])
-            outside = np.isnan(v[:, 0])
-            if outside.any():
-                v[outside] = NearestNDInterpolator(Xs[face_s, :2], x[face_s])(Xt[face_t[outside], :2])
-            out[face_t] = v
+            out[face_t] = _interpolate(Xs[face_s, :2], x[face_s], Xt[face_t, :2])
     if fixed is not None and len(fixed):
         out = _to_supports(out, Xt, fixed, used_t)
     return out
+
+
+def _interpolate(P: np.ndarray, values: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """Piecewise-linear interpolation of ``values`` (k, 3) at the nodes P (k, 2) to the points
+    Q (q, 2) over a Delaunay triangulation of P; points outside it are extrapolated linearly
+    from a triangle at their nearest node (taking that node's value instead would collapse the
+    finer mesh's edges on a hole's rim onto it: a large strain at the start)."""
+    tri = Delaunay(P)
+    s = tri.find_simplex(Q)
+    out_s = s < 0
+    if out_s.any():
+        _, near = cKDTree(P).query(Q[out_s])
+        s[out_s] = tri.vertex_to_simplex[near]
+    T = tri.transform[s]  # (q, 3, 2): barycentric map of each point's triangle
+    b = np.einsum("qij,qj->qi", T[:, :2], Q - T[:, 2])
+    bary = np.column_stack([b, 1.0 - b.sum(axis=1)])
+    return np.einsum("qi,qij->qj", bary, values[tri.simplices[s]])
 
 
 def _in_box(X: np.ndarray, xa: float, xb: float, ya: float, yb: float) -> np.ndarray:

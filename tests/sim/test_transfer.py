@@ -26,32 +26,26 @@ def _folded(X: np.ndarray, angle: float = 0.7) -> np.ndarray:
 @pytest.mark.parametrize("holes", [False, True])
 def test_a_map_affine_on_every_face_is_carried_exactly(holes):
     # the interpolation is linear within each face: an affine map per face reaches the finer
-    # mesh exactly, holes or not (the supports are left out: on a holes mesh the vertex's
-    # support sits on the hole's rim, on either side of the crease; see the test below)
+    # mesh exactly, holes or not, including the finer holes' rim nodes that lie outside the
+    # coarse triangulation (extrapolated; the supports are left out: on a holes mesh the
+    # vertex's support sits on the hole's rim, on either side of the crease; see below)
+    from scipy.spatial import Delaunay
+
     kw = {"holes": holes, "half": True}
     coarse = accordion_mesh(P, sizes=(P.hole_radius, P.w / 2), **kw)
     fine = accordion_mesh(P, sizes=(P.hole_radius / 3, P.w / 4), **kw)
     out = transfer_state(_folded(coarse.vertices), coarse, fine, P)
     use = fine.in_faces
-    expect = _folded(fine.vertices)
-    rim = np.zeros(len(use), bool)
-    if holes:  # rim nodes of the finer holes outside the coarse triangles take the nearest node's position
-        from scipy.spatial import Delaunay
-
-        inside = np.zeros(len(use), bool)
-        for xa, xb in ((-P.l, 0.0), (0.0, P.l)):
-            for j in range((P.N + 1) // 2):
-                ya, yb = j * P.w, (j + 1) * P.w
-                src = coarse.vertices[coarse.in_faces & _in_box(coarse.vertices, xa, xb, ya, yb), :2]
-                tgt = _in_box(fine.vertices, xa, xb, ya, yb) & use
-                inside[tgt] |= Delaunay(src).find_simplex(fine.vertices[tgt, :2], tol=1e-12) >= 0
-        rim = use & ~inside
-        assert 0 < rim.sum() < 0.05 * use.sum()
-    ok = use & ~rim
-    assert np.max(np.abs(out[ok] - expect[ok])) < 1e-9
-    assert np.max(np.linalg.norm(out[rim] - expect[rim], axis=1), initial=0.0) < 2 * P.hole_radius
-    # idle grid nodes inside the holes stay at rest
-    assert np.array_equal(out[~use], fine.vertices[~use])
+    assert np.max(np.abs(out[use] - _folded(fine.vertices)[use])) < 1e-9
+    assert np.array_equal(out[~use], fine.vertices[~use])  # idle grid nodes inside the holes stay at rest
+    outside = 0
+    for xa, xb in ((-P.l, 0.0), (0.0, P.l)):
+        for j in range((P.N + 1) // 2):
+            ya, yb = j * P.w, (j + 1) * P.w
+            src = coarse.vertices[coarse.in_faces & _in_box(coarse.vertices, xa, xb, ya, yb), :2]
+            tgt = fine.vertices[_in_box(fine.vertices, xa, xb, ya, yb) & use, :2]
+            outside += int(np.sum(Delaunay(src).find_simplex(tgt) < 0))
+    assert (outside > 0) == holes
 
 
 def test_a_half_state_completes_by_its_mirror_image():
