@@ -62,6 +62,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="fold the creases as the paper's FEM does, by heating one side: their mid-surface "
                    "also stretches along the crease, by (pi - Psi0) t / (2 A S0) with A = 2.8 (+ mountain, "
                    "- valley; 9.35%% at 90 deg), carried by bars of stiffness E t 2 S0 (sim/crease_bars.py)")
+    p.add_argument("--linear-solver", choices=["qdldl", "cholmod"], default="qdldl",
+                   help="Newton's sparse solver: qdldl (LDL^T, the default) or cholmod (supernodal Cholesky, "
+                   "3-27x faster per factorisation on 4k-34k DOFs; needs cvxopt, which is GPL-3: pip install "
+                   "cvxopt). Results agree to rounding, which can change the equilibrium reached where the "
+                   "sheet has several")
     return p
 
 
@@ -71,7 +76,8 @@ def _simulate_kw(args, pattern, half) -> dict:
 
     eps = thermal_crease_strain(pattern.psi0, pattern.t, pattern.S0) if args.thermal_creases else 0.0
     return {"half": half, "k": args.k_N, "n_steps": args.steps, "mirror_check": args.model == "auto",
-            "max_iter": args.max_iter, "seed": args.seed, "holes": args.holes, "crease_strain": eps}
+            "max_iter": args.max_iter, "seed": args.seed, "holes": args.holes, "crease_strain": eps,
+            "linear_solver": args.linear_solver}
 
 
 # --resolution auto: successive shell meshes (largest element h as a fraction of w, or a
@@ -194,6 +200,12 @@ def _handler(args, out) -> dict:
             check_holes(pattern)
         except ValueError as exc:
             raise InputError(str(exc)) from None
+    if args.linear_solver == "cholmod":
+        try:
+            import cvxopt.cholmod  # noqa: F401
+        except ImportError:
+            raise InputError("--linear-solver cholmod needs cvxopt (GPL-3, not installed with creaselab): "
+                             "pip install cvxopt, or use --linear-solver qdldl") from None
     half = {"auto": None, "half": True, "full": False}[args.model]
     out.check(OUTPUT_FILES)  # before the work: a file we may not replace is refused now
     try:
@@ -208,6 +220,7 @@ def _handler(args, out) -> dict:
                                else "a coarser --resolution"))
     result = summarize(res, resolution, reason, h_mm)
     result["params"]["holes"] = bool(args.holes)
+    result["params"]["linear_solver"] = args.linear_solver
     if warning:
         result["warnings"].append(warning)
     _write_outputs(res, result, out)

@@ -7,7 +7,9 @@ SuperLU (:func:`superlu_solve`) when a pivot vanishes or the residual is poor.  
 the N=13 l=60 w=14.3 medium Hessian (3999 DOFs, 2026-12-12): QDLDL 24 ms per factorisation
 and solve, SuperLU 34 ms (MMD on A^T + A, diagonal pivots), cholespy/CHOLMOD 65 ms, RCM +
 LAPACK banded Cholesky 53 ms; PARDISO would be 2-4x faster per research/simulators.md but
-pulls a several-hundred-MB MKL wheel.
+pulls a several-hundred-MB MKL wheel.  CHOLMOD's supernodal Cholesky with its analysis reused
+(:class:`CholmodSolver`, opt-in because cvxopt is GPL-3) is 3-27x faster than QDLDL from 4k
+to 34k DOFs (benchmarks/results/sim_linear_solvers.md).
 When d is not a descent direction (H indefinite, e.g. near a saddle or a buckling point)
 the system is shifted, (H + lambda D) d = -g with D = |diag H| and lambda increased
 tenfold until d descends (Levenberg-Marquardt / Nocedal & Wright, Numerical Optimization,
@@ -29,7 +31,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["LDLSolver", "NewtonResult", "newton", "superlu_solve"]
+__all__ = ["LDLSolver", "CholmodSolver", "LINEAR_SOLVERS", "NewtonResult", "newton", "superlu_solve"]
 
 log = logging.getLogger("creaselab.sim")
 
@@ -163,6 +165,61 @@ class LDLSolver:
         except (RuntimeError, ValueError):
             return -1
         return int(np.sum(self._solver.factors()[1] < 0))
+
+
+class CholmodSolver(LDLSolver):
+    """Solve H x = b by CHOLMOD's supernodal Cholesky factorisation (SuiteSparse, through
+    cvxopt), reusing its symbolic analysis; an H that is not positive definite (a saddle, a
+    shifted system still indefinite) goes to :class:`LDLSolver` instead, as does a poor residual.
+
+    Opt-in (``simulate(linear_solver='cholmod')``, ``--linear-solver cholmod``): CHOLMOD's
+    supernodal module and cvxopt are GPL-3, creaselab is BSD-3, so cvxopt is not a dependency.
+    Measured (benchmarks/results/sim_linear_solvers.md, one factorisation + solve on the N=13
+    l=60 w=14.3 half model): 3965 DOFs 8.2 ms against QDLDL's 25.9, 24281 DOFs (holes, r/3)
+    158 ms against 712, 33863 DOFs (r/6) 176 ms against 4733.  Directions differ from QDLDL's
+    by rounding only, which on a sheet with several equilibria can change the one reached.
+    """
+
+    def __init__(self):
+        super().__init__()
+        import cvxopt  # noqa: F401  (ImportError here, before any work)
+
+        self._chol = None  # (pattern key, lower-triangle mask, order, cvxopt matrix, symbolic factor)
+
+    def __call__(self, H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
+        import cvxopt
+        import cvxopt.cholmod as cholmod
+
+        A = H.tocsr() if sp.issparse(H) else sp.csr_matrix(H)
+        if not A.has_sorted_indices:
+            A = A.sorted_indices()
+        key = (A.shape, A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
+        if self._chol is None or self._chol[0] != key:
+            n = A.shape[0]
+            rows = np.repeat(np.arange(n), np.diff(A.indptr))
+            mask = A.indices <= rows  # lower triangle, (row, col) = (rows, indices)
+            r, c = rows[mask], A.indices[mask]
+            order = np.lexsort((r, c))  # cvxopt keeps its values column by column, rows sorted
+            M = cvxopt.spmatrix(cvxopt.matrix(A.data[mask][order]), cvxopt.matrix(r[order].astype(int)),
+                                cvxopt.matrix(c[order].astype(int)), (n, n))
+            cholmod.options["supernodal"] = 2
+            self._chol = (key, mask, order, M, cholmod.symbolic(M, uplo="L"))
+        _, mask, order, M, F = self._chol
+        M.V = cvxopt.matrix(A.data[mask][order])
+        try:
+            cholmod.numeric(M, F)
+        except ArithmeticError:  # not positive definite
+            return super().__call__(A, b)
+        x = cvxopt.matrix(np.asarray(b, float))
+        cholmod.solve(F, x)
+        x = np.array(x).ravel()
+        if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300):
+            return x
+        return super().__call__(A, b)
+
+
+#: the linear solvers simulate() can use (``linear_solver=``)
+LINEAR_SOLVERS = {"qdldl": LDLSolver, "cholmod": CholmodSolver}
 
 
 def newton(

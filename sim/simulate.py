@@ -22,7 +22,7 @@ from accordion.pattern import Pattern
 from .assembly import Model, build_model, evaluate
 from .boundary import rigid_constraints
 from .mesh import Mesh, _hinges, accordion_mesh
-from .newton import LDLSolver, NewtonResult, newton
+from .newton import LINEAR_SOLVERS, LDLSolver, NewtonResult, newton
 from .protocol import folding_stages, substages
 
 __all__ = ["SimResult", "simulate", "make_model", "GTOL_REL"]
@@ -117,7 +117,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
              model: Model | None = None, holes: bool = False, mirror_check: bool = True,
              crease_strain: float = 0.0, sizes: tuple[float, float] | None = None,
-             start: SimResult | None = None) -> SimResult:
+             start: SimResult | None = None, linear_solver: str = "qdldl") -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -164,7 +164,14 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         protocol runs from flat (``SimResult.start['fallback']``).  The start fixes the
         branch: on a sheet with several equilibria this one continues the start's, which the
         whole protocol on this mesh need not reach (docs/sim.md).
+    linear_solver : {'qdldl', 'cholmod'}
+        Newton's sparse solver (:data:`sim.newton.LINEAR_SOLVERS`): QDLDL's LDL^T (the
+        default, BSD) or CHOLMOD's supernodal Cholesky (needs cvxopt, GPL-3; 3-27x faster per
+        factorisation from 4k to 34k DOFs, benchmarks/results/sim_linear_solvers.md).
     """
+    if linear_solver not in LINEAR_SOLVERS:
+        raise ValueError(f"linear_solver must be one of {sorted(LINEAR_SOLVERS)}, got {linear_solver!r}")
+    new_solver = LINEAR_SOLVERS[linear_solver]
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
     if model is not None:
@@ -201,7 +208,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     escapes = 0
     prev = (0.0, 0.0)
     res: NewtonResult | None = None
-    solver = LDLSolver()  # one symbolic factorisation for the whole folding
+    solver = new_solver()  # one symbolic factorisation for the whole folding
     full = None  # the full model, built when a half model's state is checked against it
     symmetry = {"checked_stages": 0, "broken": False} if (mirror_check and model.is_half) else None
     for stage in stages:
@@ -232,7 +239,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                 full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
                 symmetry["checked_stages"] += 1
                 xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern),
-                                             deadline)
+                                             deadline, new_solver)
                 if r2 is not None:  # the symmetric path is a saddle: fold on in the full model
                     symmetry.update(info)
                     model, mesh, x, res = full, full.mesh, r2.x.reshape(-1, 3), r2
@@ -240,7 +247,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     t_solve += r2.t_solve
                     t_eval += r2.t_eval
                     escapes += 1
-                    solver = LDLSolver()
+                    solver = new_solver()
                     max_step = _max_step(mesh, pattern)
         stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": res.nit,
                            "residual": res.residual_norm, "success": res.success})
@@ -255,7 +262,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         again = simulate(pattern, resolution, h_mm=h_mm, half=half, k=k, n_steps=n_steps, max_iter=max_iter,
                          timeout=left, imperfection=imperfection, seed=seed, check_stability=check_stability,
                          max_dofs_stability=max_dofs_stability, model=model if not mirror_check else None,
-                         holes=holes, mirror_check=mirror_check, crease_strain=crease_strain, sizes=sizes)
+                         holes=holes, mirror_check=mirror_check, crease_strain=crease_strain, sizes=sizes,
+                         linear_solver=linear_solver)
         start_info["fallback"] = True
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
                                    elapsed=time.perf_counter() - t_start, start=start_info)
@@ -392,7 +400,7 @@ def _mirror_image(model: Model, x: np.ndarray, full: Model) -> np.ndarray:
     return out
 
 
-def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline):
+def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new_solver=LDLSolver):
     """Test a half model's symmetric equilibrium for instabilities the mirror hides.
 
     The half model only admits deformations symmetric about the middle transverse crease, so
@@ -421,7 +429,7 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline):
              "folding on in the full model", _fmt(stage), lam)
     v = v / np.max(np.abs(v)) * 0.1 * hmin
     best = None
-    solver = LDLSolver()
+    solver = new_solver()
     for sgn in (1.0, -1.0):
         r = _solve_stage(full, xf.ravel() + sgn * v, stage, gtol, max_iter, max_step, deadline, solver)
         if r.success and (best is None or r.energy < best.energy):

@@ -281,3 +281,22 @@ def test_auto_names_a_timeout_that_ended_the_refinement(monkeypatch, capsys):
     assert d["resolution"] == "h=w/1.5"
     assert "--timeout" in d["resolution_reason"]
     assert any("not checked" in w and "--timeout of 8 s" in w for w in d["warnings"])
+
+
+def test_cholmod_without_cvxopt_exits_2_before_any_work(capsys, monkeypatch, tmp_path):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "cvxopt", None)  # import cvxopt raises ImportError
+    monkeypatch.setitem(sys.modules, "cvxopt.cholmod", None)
+    out = tmp_path / "run"
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--linear-solver", "cholmod", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "error: --linear-solver cholmod needs cvxopt" in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_the_linear_solver_is_reported(capsys):
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--h-mm", "5", "--json", "--quiet"]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["params"]["linear_solver"] == "qdldl"

@@ -105,3 +105,31 @@ def test_a_callable_step_cap_scales_each_step():
     # a quadratic: the full Newton step would finish in one; halved steps until |d| <= 0.1
     assert caps[:4] == [0.5] * 4 and caps[-1] == 1.0
     np.testing.assert_allclose(res.x, 0.0, atol=1e-12)
+
+
+def test_cholmod_matches_a_dense_solve_and_hands_indefinite_systems_to_ldl():
+    import pytest
+
+    pytest.importorskip("cvxopt")
+    from sim.newton import CholmodSolver
+
+    rng = np.random.default_rng(1)
+    A = _spd(300, rng)
+    b = rng.normal(size=300)
+    solve = CholmodSolver()
+    np.testing.assert_allclose(solve(A, b), np.linalg.solve(A.toarray(), b), rtol=1e-9, atol=1e-12)
+    symbolic = solve._chol[4]
+    # same pattern, new values: the symbolic analysis is kept and the new values are used
+    A1 = A.copy()
+    A1.data *= 2.0
+    np.testing.assert_allclose(solve(A1, b), np.linalg.solve(A1.toarray(), b), rtol=1e-9, atol=1e-12)
+    assert solve._chol[4] is symbolic
+    # indefinite: Cholesky fails, LDL^T solves it
+    A2 = A.copy()
+    A2.setdiag(A2.diagonal() - 0.3)
+    assert np.linalg.eigvalsh(A2.toarray()).min() < 0
+    np.testing.assert_allclose(solve(A2, b), np.linalg.solve(A2.toarray(), b), rtol=1e-8, atol=1e-10)
+    # a new pattern: a new analysis
+    A3 = _spd(300, np.random.default_rng(2))
+    np.testing.assert_allclose(solve(A3, b), np.linalg.solve(A3.toarray(), b), rtol=1e-9, atol=1e-12)
+    assert solve._chol[4] is not symbolic

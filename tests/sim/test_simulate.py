@@ -70,3 +70,18 @@ def test_symmetric_saddle_is_left_in_the_full_model():
     U, _, Vt = np.linalg.svd(P.T @ Q)
     rms = np.sqrt(np.mean(np.sum((Q - P @ (U @ Vt)) ** 2, axis=1)))
     assert np.all(dist < 1e-9) and rms > 0.05  # mm; a symmetric state maps onto itself (~1e-9)
+
+
+def test_cholmod_folds_to_the_same_equilibrium_as_qdldl(pair):
+    # a pattern with one equilibrium near the protocol's path: the solvers differ by rounding only
+    pytest.importorskip("cvxopt")
+    p, half, _ = pair
+    res = simulate(p, h_mm=5.0, half=True, linear_solver="cholmod")
+    assert res.success
+    assert measure_R(res)[0].R == pytest.approx(measure_R(half)[0].R, rel=1e-6)
+    assert res.energy["total"] == pytest.approx(half.energy["total"], rel=1e-9)
+
+
+def test_an_unknown_linear_solver_is_refused():
+    with pytest.raises(ValueError, match="linear_solver"):
+        simulate(Pattern(N=3, l=12.0, w=10.0), h_mm=5.0, linear_solver="pardiso")

@@ -1,0 +1,105 @@
+"""Sparse direct solvers on the simulator's Hessians: QDLDL (used), SuperLU, CHOLMOD.
+
+One factorisation and solve of the Hessian of the paper's N=13 l=60 w=14.3 pattern (half
+model) on meshes from 4k to 35k DOFs: medium and fine without holes, and the holes meshes of
+``--holes --resolution auto`` (h_min = r, r/3, r/6, h_max = w/3).  The Hessian is taken at the
+flat sheet with the seeded imperfection, at the first stage of the protocol (central crease at
+20%).  QDLDL refactors with its symbolic analysis reused (sim.newton.LDLSolver, as in Newton);
+SuperLU factors from scratch (scipy has no numeric-only refactorisation); CHOLMOD (supernodal
+Cholesky of SuiteSparse, through cvxopt, which is GPL and not a dependency: the column is
+left empty when cvxopt is not importable) reuses its symbolic analysis, and its time includes
+handing the values over.  Best of three runs each.
+
+    .venv/bin/python benchmarks/sim_linear_solvers.py   # -> benchmarks/results/sim_linear_solvers.md
+    PYTHONPATH=/path/to/cvxopt .venv/bin/python benchmarks/sim_linear_solvers.py
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from accordion.pattern import Pattern
+from sim.assembly import evaluate
+from sim.newton import LDLSolver, superlu_solve
+from sim.simulate import make_model
+
+OUT = Path(__file__).parent / "results" / "sim_linear_solvers.md"
+
+
+def _best(fn, *args, n=3):
+    times = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = fn(*args)
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def _cholmod(H):
+    try:
+        import cvxopt
+        import cvxopt.cholmod as cm
+    except ImportError:
+        return None
+    cm.options["supernodal"] = 2
+    L = sp.tril(H).tocsc()
+    L.sort_indices()
+    n = H.shape[0]
+    J = np.repeat(np.arange(n), np.diff(L.indptr))
+    A = cvxopt.spmatrix(cvxopt.matrix(L.data), cvxopt.matrix(L.indices.astype(int)), cvxopt.matrix(J), (n, n))
+    F = cm.symbolic(A, uplo="L")
+
+    def solve(b):
+        A.V = cvxopt.matrix(L.data)
+        cm.numeric(A, F)
+        x = cvxopt.matrix(b)
+        cm.solve(F, x)
+        return np.array(x).ravel()
+
+    return solve
+
+
+def main():
+    p = Pattern(N=13, l=60.0, w=14.3)
+    r = p.hole_radius
+    cases = [("medium", dict(resolution="medium")), ("fine", dict(resolution="fine"))]
+    cases += [(f"holes h_min=r/{d:g}", dict(resolution="medium", holes=True, sizes=(r / d, p.w / 3)))
+              for d in (1, 3, 6)]
+    rng = np.random.default_rng(0)
+    rows = []
+    for label, kw in cases:
+        m = make_model(p, half=True, **kw)
+        x = m.mesh.vertices.copy()
+        x[:, 2] += 1e-3 * rng.uniform(-1.0, 1.0, len(x))
+        H = evaluate(m, x, 0.2, 0.0, order=2).hess.tocsc()
+        b = rng.normal(size=H.shape[0])
+        ldl = LDLSolver()
+        ldl(H, b)  # symbolic analysis once, as in a Newton solve
+        t_q, xq = _best(ldl, H, b)
+        t_s, xs = _best(superlu_solve, H, b, n=1 if H.shape[0] > 20000 else 3)
+        chol = _cholmod(H)
+        t_c, xc = _best(chol, b) if chol else (None, None)
+        res = float(np.linalg.norm(H @ xq - b) / np.linalg.norm(b))
+        res_c = None if xc is None else float(np.linalg.norm(H @ xc - b) / np.linalg.norm(b))
+        rows.append((label, m.n_dofs, H.nnz, t_q, t_s, t_c, res, res_c))
+        print(f"{label}: {m.n_dofs} DOFs, QDLDL {t_q * 1e3:.1f} ms, SuperLU {t_s * 1e3:.1f} ms, CHOLMOD "
+              + ("-" if t_c is None else f"{t_c * 1e3:.1f} ms"), flush=True)
+    lines = ["# Sparse direct solvers on the simulator's Hessians", "",
+             "`.venv/bin/python benchmarks/sim_linear_solvers.py` (N=13 l=60 w=14.3, half model, Hessian at "
+             "the flat sheet at stage (20%, 0%); one factorisation + solve, best of three; this 2-core machine).",
+             "", "| mesh | DOFs | nnz(H) | QDLDL (ms) | SuperLU (ms) | CHOLMOD supernodal (ms) "
+             "| relative residual QDLDL / CHOLMOD |", "|---|---|---|---|---|---|---|"]
+    for label, n, nnz, t_q, t_s, t_c, res, res_c in rows:
+        lines.append(f"| {label} | {n} | {nnz} | {t_q * 1e3:.1f} | {t_s * 1e3:.1f} | "
+                     + ("-" if t_c is None else f"{t_c * 1e3:.1f}") + f" | {res:.1e} / "
+                     + ("-" if res_c is None else f"{res_c:.1e}") + " |")
+    OUT.write_text("\n".join(lines) + "\n")
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
