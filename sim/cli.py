@@ -64,7 +64,7 @@ def _parser() -> argparse.ArgumentParser:
                    "- valley; 9.35%% at 90 deg), carried by bars of stiffness E t 2 S0 (sim/crease_bars.py)")
     p.add_argument("--linear-solver", choices=["qdldl", "cholmod"], default="qdldl",
                    help="Newton's sparse solver: qdldl (LDL^T, the default) or cholmod (supernodal Cholesky, "
-                   "3-27x faster per factorisation on 4k-34k DOFs; needs cvxopt, which is GPL-3: pip install "
+                   "3-29x faster per factorisation on 4k-34k DOFs; needs cvxopt, which is GPL-3: pip install "
                    "cvxopt). Results agree to rounding, which can change the equilibrium reached where the "
                    "sheet has several")
     return p

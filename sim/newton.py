@@ -8,7 +8,7 @@ the N=13 l=60 w=14.3 medium Hessian (3999 DOFs, 2026-12-12): QDLDL 24 ms per fac
 and solve, SuperLU 34 ms (MMD on A^T + A, diagonal pivots), cholespy/CHOLMOD 65 ms, RCM +
 LAPACK banded Cholesky 53 ms; PARDISO would be 2-4x faster per research/simulators.md but
 pulls a several-hundred-MB MKL wheel.  CHOLMOD's supernodal Cholesky with its analysis reused
-(:class:`CholmodSolver`, opt-in because cvxopt is GPL-3) is 3-27x faster than QDLDL from 4k
+(:class:`CholmodSolver`, opt-in because cvxopt is GPL-3) is 3-29x faster than QDLDL from 4k
 to 34k DOFs (benchmarks/results/sim_linear_solvers.md).
 When d is not a descent direction (H indefinite, e.g. near a saddle or a buckling point)
 the system is shifted, (H + lambda D) d = -g with D = |diag H| and lambda increased
@@ -175,8 +175,8 @@ class CholmodSolver(LDLSolver):
     Opt-in (``simulate(linear_solver='cholmod')``, ``--linear-solver cholmod``): CHOLMOD's
     supernodal module and cvxopt are GPL-3, creaselab is BSD-3, so cvxopt is not a dependency.
     Measured (benchmarks/results/sim_linear_solvers.md, one factorisation + solve on the N=13
-    l=60 w=14.3 half model): 3965 DOFs 8.2 ms against QDLDL's 25.9, 24281 DOFs (holes, r/3)
-    158 ms against 712, 33863 DOFs (r/6) 176 ms against 4733.  Directions differ from QDLDL's
+    l=60 w=14.3 half model): 3965 DOFs 8.7 ms against QDLDL's 25.8, 24281 DOFs (holes, r/3)
+    116 ms against 724, 33863 DOFs (r/6) 173 ms against 5094.  Directions differ from QDLDL's
     by rounding only, which on a sheet with several equilibria can change the one reached.
     """
 

@@ -166,7 +166,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         whole protocol on this mesh need not reach (docs/sim.md).
     linear_solver : {'qdldl', 'cholmod'}
         Newton's sparse solver (:data:`sim.newton.LINEAR_SOLVERS`): QDLDL's LDL^T (the
-        default, BSD) or CHOLMOD's supernodal Cholesky (needs cvxopt, GPL-3; 3-27x faster per
+        default, BSD) or CHOLMOD's supernodal Cholesky (needs cvxopt, GPL-3; 3-29x faster per
         factorisation from 4k to 34k DOFs, benchmarks/results/sim_linear_solvers.md).
     """
     if linear_solver not in LINEAR_SOLVERS:
