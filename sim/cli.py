@@ -57,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--holes", action="store_true",
                    help="holes of radius r = sqrt(2) S0 at the vertices (as in the paper; needs 4 r <= w); the "
                    "elements at the creases become at most r/3 (medium, fine, --h-mm), and --resolution auto "
-                   "refines them to r/3, r/6, r/12. Without holes R keeps moving with that element size.")
+                   "refines them to r/3, r/6, r/12, each level started from the one before. Without holes R "
+                   "keeps moving with that element size.")
     p.add_argument("--thermal-creases", action="store_true",
                    help="fold the creases as the paper's FEM does, by heating one side: their mid-surface "
                    "also stretches along the crease, by (pi - Psi0) t / (2 A S0) with A = 2.8 (+ mountain, "

@@ -161,9 +161,10 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         mesh sequencing (:mod:`sim.transfer`).  It is interpolated onto this mesh and only
         the last stage (1, 1) is solved (with the stability and mirror checks); a state that
         left the half model makes this one full.  If Newton does not converge from it, the
-        protocol runs from flat (``SimResult.start['fallback']``).  The start fixes the
-        branch: on a sheet with several equilibria this one continues the start's, which the
-        whole protocol on this mesh need not reach (docs/sim.md).
+        protocol runs from flat (``SimResult.start['fallback']``).  Where the sheet has one
+        equilibrium near the start this is the protocol's; where it has several the one
+        reached depends on the start (measured 1-2.5% from the protocol's R, docs/sim.md,
+        "Mesh sequencing").
     linear_solver : {'qdldl', 'cholmod'}
         Newton's sparse solver (:data:`sim.newton.LINEAR_SOLVERS`): QDLDL's LDL^T (the
         default, BSD) or CHOLMOD's supernodal Cholesky (needs cvxopt, GPL-3; 3-29x faster per
@@ -176,18 +177,19 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     deadline = None if timeout is None else t_start + timeout
     if model is not None:
         mirror_check = False  # a hand-made model: no full counterpart to build
-    if start is not None and not start.model.is_half:
-        half = False
-    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, sizes)
-    mesh = model.mesh
     if start is not None:
-        from .transfer import transfer_state
-
         if start.pattern != pattern:
             raise ValueError("start must be an equilibrium of the same pattern")
         if not (start.success and start.stages and start.stages[-1]["s_central"] == 1.0
                 and start.stages[-1]["s_transverse"] == 1.0):
             raise ValueError("start must be a converged, fully folded SimResult")
+        if not start.model.is_half:
+            half = False
+    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, sizes)
+    mesh = model.mesh
+    if start is not None:
+        from .transfer import transfer_state
+
         x = transfer_state(start.x, start.mesh, mesh, pattern, model.fixed)
         stages = [(1.0, 1.0)]
         start_info = {"n_dofs": int(start.model.n_dofs), "h_min_mm": float(start.mesh.h_min), "fallback": False}
