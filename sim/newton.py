@@ -82,6 +82,19 @@ class NewtonResult:
         return bool(self.success)
 
 
+def _solved(A: sp.spmatrix, x: np.ndarray, b: np.ndarray) -> bool:
+    """x is finite and solves A x = b to a relative residual of 1e-8."""
+    return bool(np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300))
+
+
+def _sorted_csr(H: sp.spmatrix) -> tuple[sp.csr_matrix, tuple]:
+    """H as CSR with sorted indices, and a key of its sparsity pattern."""
+    A = H.tocsr() if sp.issparse(H) else sp.csr_matrix(H)
+    if not A.has_sorted_indices:
+        A = A.sorted_indices()
+    return A, (A.shape, A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
+
+
 def superlu_solve(H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
     """Solve H x = b with SuperLU: symmetric minimum-degree ordering and diagonal pivots.
 
@@ -95,7 +108,7 @@ def superlu_solve(H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
         lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                        options={"SymmetricMode": True})
         x = lu.solve(b)
-        if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300):
+        if _solved(A, x, b):
             return x
     except RuntimeError:
         pass
@@ -122,10 +135,7 @@ class LDLSolver:
         as CSR.  Raises RuntimeError or ValueError when a pivot vanishes."""
         import qdldl
 
-        A = H.tocsr() if sp.issparse(H) else sp.csr_matrix(H)
-        if not A.has_sorted_indices:
-            A = A.sorted_indices()
-        key = (A.shape, A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
+        A, key = _sorted_csr(H)
         if key != self._key:
             # H is symmetric: the CSR arrays of its lower triangle are the CSC arrays of its
             # upper triangle, which is what QDLDL factors (no transposition per iteration)
@@ -151,7 +161,7 @@ class LDLSolver:
         try:
             A = self._factor(H)
             x = self._solver.solve(b)
-            if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300):
+            if _solved(A, x, b):
                 return x
         except (RuntimeError, ValueError):
             A = sp.csr_matrix(H)
@@ -190,10 +200,7 @@ class CholmodSolver(LDLSolver):
         import cvxopt
         import cvxopt.cholmod as cholmod
 
-        A = H.tocsr() if sp.issparse(H) else sp.csr_matrix(H)
-        if not A.has_sorted_indices:
-            A = A.sorted_indices()
-        key = (A.shape, A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
+        A, key = _sorted_csr(H)
         if self._chol is None or self._chol[0] != key:
             n = A.shape[0]
             rows = np.repeat(np.arange(n), np.diff(A.indptr))
@@ -213,7 +220,7 @@ class CholmodSolver(LDLSolver):
         x = cvxopt.matrix(np.asarray(b, float))
         cholmod.solve(F, x)
         x = np.array(x).ravel()
-        if np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300):
+        if _solved(A, x, b):
             return x
         return super().__call__(A, b)
 
