@@ -53,18 +53,16 @@ def _to_supports(x: np.ndarray, X: np.ndarray, fixed: np.ndarray, used: np.ndarr
     fixed = fixed_all[used[fixed_all // 3]]  # not the idle grid nodes inside holes
     nodes = np.unique(fixed // 3)
     centre = x[nodes].mean(axis=0)
+    row, comp = np.searchsorted(nodes, fixed // 3), fixed % 3  # each fixed DOF in (nodes, xyz)
 
-    def moved(p):
-        return Rotation.from_rotvec(p[:3]).apply(x - centre) + centre + p[3:]
+    def moved(p, pts):
+        return Rotation.from_rotvec(p[:3]).apply(pts - centre) + centre + p[3:]
 
     def resid(p):
-        y = Rotation.from_rotvec(p[:3]).apply(x[nodes] - centre) + centre + p[3:]
-        full = np.zeros_like(x)
-        full[nodes] = y - X[nodes]
-        return full.ravel()[fixed]
+        return (moved(p, x[nodes]) - X[nodes])[row, comp]
 
     p = least_squares(resid, np.zeros(6), method="lm" if len(fixed) >= 6 else "trf").x
-    out = np.ascontiguousarray(moved(p))  # ravel() below must be a view
+    out = np.ascontiguousarray(moved(p, x))  # ravel() below must be a view
     out.ravel()[fixed_all] = X.ravel()[fixed_all]
     return out
 
