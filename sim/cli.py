@@ -111,20 +111,33 @@ def _auto(pattern, args, half):
     stopped = None  # why the refinement ended before R converged, when it did not run out of levels
     levels = [(label, resolution, None if h_rel is None else h_rel * pattern.w, None)
               for label, resolution, h_rel in AUTO_LEVELS]
+    first = None  # with holes: the start of the first level, medium without holes
     if args.holes:
         r_hole = pattern.hole_radius
         levels = [(f"h_min=r/{d:g}", "medium", pattern.w / 3.0, (r_hole / d, pattern.w / 3.0))
                   for d in AUTO_HOLE_LEVELS]
+        # the first holes level starts from medium without holes (a strict half model where
+        # the half is used: only a start, whose symmetric path the holes levels check
+        # themselves): N=13 l=60 w=14.3 at r/3, 24.9 + 208.9 s and 227 Newton iterations
+        # against 580 and 605 s from flat, R = 141.53 against 140.69 mm (a neighbouring
+        # equilibrium, 1% higher in energy); N=5 l=20 w=10: 78 against 317 iterations,
+        # R = 75.76 against 77.13 mm (docs/sim.md, "Mesh sequencing")
+        kw = {**_simulate_kw(args, pattern, half), "holes": False, "mirror_check": False}
+        pre = simulate(pattern, "medium", timeout=args.timeout, **kw)
+        if pre.success:
+            first = pre
+            chain.append(f"start: medium without holes, R = {measure_R(pre)[0].R:.4g} mm ({pre.model.n_dofs} DOFs)")
+            log.info("auto: %s", chain[-1])
     for label, resolution, h_mm, sizes in levels:
-        left = None if args.timeout is None else args.timeout - (time.perf_counter() - t0)
-        if left is not None and left <= 0:
+        left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
+        if left is not None and left <= 0 and prev is not None:  # (the first level reports its timeout)
             stopped = f"the --timeout of {args.timeout:g} s was spent before {label}"
             break
         # with holes each level after the first starts from the one before (mesh sequencing,
         # sim.transfer): N=3 l=12 w=10 t=0.3 at r/6: 6 Newton iterations instead of 152, the
         # same equilibrium; without holes R moves by 5-20% between the levels and the levels
         # keep the protocol (their states would differ from those of the sweeps and benchmarks)
-        start = prev[0] if args.holes and prev is not None else None
+        start = (prev[0] if prev is not None else first) if args.holes else None
         res = simulate(pattern, resolution or "medium", h_mm=None if sizes else h_mm, sizes=sizes, timeout=left,
                        start=start, **_simulate_kw(args, pattern, half))
         if not res.success:
@@ -134,8 +147,9 @@ def _auto(pattern, args, half):
                        else f"{label} did not converge ({res.message})")
             break
         R = measure_R(res)[0].R
+        came = "the level before" if prev is not None else "medium without holes"
         chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs"
-                     + (", from the level before" if res.start and not res.start["fallback"] else "") + ")")
+                     + (f", from {came}" if res.start and not res.start["fallback"] else "") + ")")
         log.info("auto: %s", chain[-1])
         if prev is not None and abs(R - prev[3]) <= AUTO_RTOL * abs(R):
             change = 100 * abs(R - prev[3]) / abs(R)
@@ -148,15 +162,16 @@ def _auto(pattern, args, half):
     why = (f"auto: R not converged to {100 * AUTO_RTOL:g}% within the meshes tried; reporting the finest "
            f"({'; '.join(chain)})" + (f"; {stopped}" if stopped else ""))
     warning = f"R is not converged under mesh refinement ({why[6:]})"
-    if len(chain) > 1:
+    n_levels = len(chain) - (first is not None)  # the start is not a level
+    if n_levels > 1:
         hint = ("without --holes the line-hinge model's R keeps rising with refinement" if not args.holes
                 else "with holes R settles once the creases' elements are a few times smaller than the hole")
         warning = (f"R is not converged under mesh refinement: the last refinement ({last[1]} -> {label}) "
                    f"changed it by {100 * abs(R - last[3]) / abs(R):.2g}%, more than {100 * AUTO_RTOL:g}% "
                    f"({'; '.join(chain)}); {hint} (docs/sim.md, 'Known limits')")
-    if stopped and len(chain) == 1:
+    if stopped and n_levels == 1:
         warning = (f"R's convergence under mesh refinement was not checked: {stopped}; reporting {label} "
-                   f"({chain[0]})")
+                   f"({chain[-1]})")
     elif stopped:
         warning += f"; the refinement ended early: {stopped}"
     return res, label, why, h_mm, warning

@@ -156,13 +156,14 @@ def test_auto_with_holes_refines_the_creases(capsys, monkeypatch):
     d = json.loads(capsys.readouterr().out)
     r_hole = 2**0.5 * 0.9
     assert "h_min=r/1:" in d["resolution_reason"] and "h_min=r/2:" in d["resolution_reason"]
-    dofs = [int(n) for n in re.findall(r"\((\d+) DOFs", d["resolution_reason"])]
+    dofs = [int(n) for n in re.findall(r"h_min=r/\d: R = [\d.]+ mm \((\d+) DOFs", d["resolution_reason"])]
     assert len(dofs) == 2 and dofs[1] > dofs[0]
-    # the second level starts from the first's equilibrium (mesh sequencing)
-    assert "h_min=r/2: R = " in d["resolution_reason"]
+    # the first level starts from medium without holes, the second from the first's
+    # equilibrium (mesh sequencing)
+    assert re.search(r"start: medium without holes, R = [\d.]+ mm \(\d+ DOFs\)", d["resolution_reason"])
+    assert re.search(r"h_min=r/1: R = [\d.]+ mm \(\d+ DOFs, from medium without holes\)", d["resolution_reason"])
     assert re.search(r"h_min=r/2: R = [\d.]+ mm \(\d+ DOFs, from the level before\)", d["resolution_reason"])
-    chosen_second = d["params"]["resolution"] == "h_min=r/2"
-    assert (d["mesh_sequencing"] is not None) == chosen_second
+    assert d["mesh_sequencing"] is not None and d["mesh_sequencing"]["fallback"] is False
     assert d["params"]["h_mm"] == pytest.approx(10 / 3)
     assert d["params"]["h_min_mm"] <= 1.3 * r_hole / (1.0 if d["params"]["resolution"] == "h_min=r/1" else 2.0)
 

@@ -108,3 +108,18 @@ def test_a_start_must_be_a_folded_equilibrium_of_the_same_pattern(sequenced):
     p, coarse, _, _ = sequenced
     with pytest.raises(ValueError, match="same pattern"):
         simulate(Pattern(N=3, l=12.0, w=10.0, t=0.2), sizes=(0.2, 3.0), half=True, start=coarse)
+
+
+def test_a_holes_mesh_started_from_the_mesh_without_holes_reaches_the_protocols_equilibrium(sequenced):
+    """The first level of --holes --resolution auto starts from medium without holes (the
+    holes' rim nodes extrapolated from the faces).  Measured 2026-12-13: R = 63.631751 mm both
+    at r/3, energies 71.398692 N mm both, 15 Newton iterations against 142 from flat."""
+    p, coarse, _, _ = sequenced
+    plain = simulate(p, "medium", half=True, mirror_check=False)
+    r = p.hole_radius
+    res = simulate(p, sizes=(r / 3, p.w / 3), half=True, holes=True, mirror_check=False, start=plain)
+    assert plain.success and res.success and res.start["fallback"] is False
+    assert res.start["n_dofs"] == plain.model.n_dofs
+    assert measure_R(res)[0].R == pytest.approx(measure_R(coarse)[0].R, rel=1e-5)
+    assert res.energy["total"] == pytest.approx(coarse.energy["total"], rel=1e-7)
+    assert res.newton_iterations < coarse.newton_iterations / 5
