@@ -71,18 +71,24 @@ def section_errors(sim, N, l, w, seed, tmp):
         return original(pts, half_width)
 
     scan.crease._smooth_along = spy
+    out = io.StringIO()
     try:
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
             code = main([str(path), "--N", str(N), "--w-mm", str(w), "--l-mm", str(l), "--json", "--quiet"])
     finally:
         scan.crease._smooth_along = original
+    if code != 0:
+        return {"exit": code, "n_sections": 0, "bins": []}
     T = densify(A.crease, 50)
     sT = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(T, axis=0), axis=1))])
     c = T.mean(axis=0)
     n = np.linalg.svd(T - c, full_matrices=False)[2][2]
     tan = np.gradient(T, axis=0)
     tan /= np.linalg.norm(tan, axis=1)[:, None]
-    P = seen[-1]  # the finished candidate's sections (the last _finish call)
+    # the returned crease's sections: of the candidates finished (one _smooth_along call
+    # each), the one nearest the crease analyze-scan reports
+    reported = cKDTree(np.asarray(json.loads(out.getvalue())["crease_points"]))
+    P = min(seen, key=lambda q: float(np.median(reported.query(q)[0])))
     d, k = cKDTree(T).query(P)
     e = P - T[k]
     side = e @ n

@@ -128,6 +128,8 @@ def _auto(pattern, args, half):
             first = pre
             chain.append(f"start: medium without holes, R = {measure_R(pre)[0].R:.4g} mm ({pre.model.n_dofs} DOFs)")
             log.info("auto: %s", chain[-1])
+        else:
+            log.info("auto: medium without holes did not converge (%s); the first level folds from flat", pre.message)
     for label, resolution, h_mm, sizes in levels:
         left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
         if left is not None and left <= 0 and prev is not None:  # (the first level reports its timeout)
