@@ -97,6 +97,25 @@ AUTO_RTOL = 0.01
 AUTO_HOLE_LEVELS = (3.0, 6.0, 12.0)
 
 
+def _holes_start(pattern, args, half, timeout):
+    """With --holes: medium without holes, the state the holes mesh starts from (mesh
+    sequencing, sim.transfer; a strict half model where the half is used: only a start, whose
+    symmetric path the holes mesh checks itself), or None when it does not converge.
+    N=13 l=60 w=14.3 at h_min = r/3 (medium's holes mesh): 24.9 + 208.9 s and 227 Newton
+    iterations against 580 and 605 s from flat, R = 141.53 against 140.69 mm (a neighbouring
+    equilibrium, 1% higher in energy); N=5 l=20 w=10: 78 against 317 iterations, R = 75.76
+    against 77.13 mm; N=3 l=12 w=10 t=0.3: the protocol's equilibrium (docs/sim.md, "Mesh
+    sequencing")."""
+    from .simulate import simulate
+
+    kw = {**_simulate_kw(args, pattern, half), "holes": False, "mirror_check": False}
+    pre = simulate(pattern, "medium", timeout=timeout, **kw)
+    if pre.success:
+        return pre
+    log.info("medium without holes did not converge (%s); the holes mesh folds from flat", pre.message)
+    return None
+
+
 def _auto(pattern, args, half):
     """Refine until R converges to AUTO_RTOL; returns (SimResult, label, reason, h_mm, warning),
     the warning None unless R did not converge."""
@@ -116,20 +135,11 @@ def _auto(pattern, args, half):
         r_hole = pattern.hole_radius
         levels = [(f"h_min=r/{d:g}", "medium", pattern.w / 3.0, (r_hole / d, pattern.w / 3.0))
                   for d in AUTO_HOLE_LEVELS]
-        # the first holes level starts from medium without holes (a strict half model where
-        # the half is used: only a start, whose symmetric path the holes levels check
-        # themselves): N=13 l=60 w=14.3 at r/3, 24.9 + 208.9 s and 227 Newton iterations
-        # against 580 and 605 s from flat, R = 141.53 against 140.69 mm (a neighbouring
-        # equilibrium, 1% higher in energy); N=5 l=20 w=10: 78 against 317 iterations,
-        # R = 75.76 against 77.13 mm (docs/sim.md, "Mesh sequencing")
-        kw = {**_simulate_kw(args, pattern, half), "holes": False, "mirror_check": False}
-        pre = simulate(pattern, "medium", timeout=args.timeout, **kw)
-        if pre.success:
-            first = pre
-            chain.append(f"start: medium without holes, R = {measure_R(pre)[0].R:.4g} mm ({pre.model.n_dofs} DOFs)")
+        first = _holes_start(pattern, args, half, args.timeout)
+        if first is not None:
+            chain.append(f"start: medium without holes, R = {measure_R(first)[0].R:.4g} mm "
+                         f"({first.model.n_dofs} DOFs)")
             log.info("auto: %s", chain[-1])
-        else:
-            log.info("auto: medium without holes did not converge (%s); the first level folds from flat", pre.message)
     for label, resolution, h_mm, sizes in levels:
         left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
         if left is not None and left <= 0 and prev is not None:  # (the first level reports its timeout)
@@ -186,18 +196,29 @@ OUTPUT_FILES = ("state.ply", "result.json", "shape.png", "state.vtu", "state.fol
 
 
 def _solve(pattern, args, half):
-    """(SimResult, resolution label, reason, h_mm, warning or None) for the flags."""
+    """(SimResult, resolution label, reason, h_mm, warning or None) for the flags; with --holes
+    the holes mesh starts from medium without holes (:func:`_holes_start`)."""
+    import time
+
     from .simulate import simulate
 
+    if args.h_mm is None and args.resolution == "auto":
+        return _auto(pattern, args, half)
+    if args.holes and args.h_mm is None and args.resolution == "coarse":
+        raise InputError("--holes needs a shell mesh: use --resolution medium/fine or --h-mm")
+    t0 = time.perf_counter()
+    start = _holes_start(pattern, args, half, args.timeout) if args.holes else None
+    left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
+    kw = _simulate_kw(args, pattern, half)
     if args.h_mm is not None:
-        res = simulate(pattern, "medium", h_mm=args.h_mm, timeout=args.timeout, **_simulate_kw(args, pattern, half))
-        return res, "h", f"--h-mm {args.h_mm} given", args.h_mm, None
-    if args.resolution != "auto":
-        if args.holes and args.resolution == "coarse":
-            raise InputError("--holes needs a shell mesh: use --resolution medium/fine or --h-mm")
-        res = simulate(pattern, args.resolution, timeout=args.timeout, **_simulate_kw(args, pattern, half))
-        return res, args.resolution, "requested", None, None
-    return _auto(pattern, args, half)
+        res = simulate(pattern, "medium", h_mm=args.h_mm, timeout=left, start=start, **kw)
+        label, why = "h", f"--h-mm {args.h_mm} given"
+    else:
+        res = simulate(pattern, args.resolution, timeout=left, start=start, **kw)
+        label, why = args.resolution, "requested"
+    if res.start and not res.start["fallback"]:
+        why += " (from medium without holes)"
+    return res, label, why, args.h_mm, None
 
 
 def _handler(args, out) -> dict:

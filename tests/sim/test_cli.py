@@ -301,3 +301,21 @@ def test_the_linear_solver_is_reported(capsys):
     argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--h-mm", "5", "--json", "--quiet"]
     assert main(argv) == 0
     assert json.loads(capsys.readouterr().out)["params"]["linear_solver"] == "qdldl"
+
+
+def test_medium_with_holes_starts_from_medium_without_holes(capsys):
+    """--resolution medium --holes folds medium without holes first and starts the holes
+    mesh from it (mesh sequencing): on N=3 l=12 w=10 t=0.3 the equilibrium folded from flat
+    (measured 2026-12-13: R = 63.631751 mm both, 15 Newton iterations against 142)."""
+    from accordion.pattern import Pattern
+    from sim.observables import measure_R
+    from sim.simulate import simulate
+
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--holes", "--resolution", "medium",
+            "--model", "half", "--json", "--quiet"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["resolution_reason"] == "requested (from medium without holes)"
+    assert d["mesh_sequencing"] is not None and d["mesh_sequencing"]["fallback"] is False
+    flat = simulate(Pattern.from_mm_deg(3, 12.0, 10.0, 0.3), "medium", half=True, holes=True, mirror_check=False)
+    assert d["R_mm"] == pytest.approx(measure_R(flat)[0].R, rel=1e-5)
