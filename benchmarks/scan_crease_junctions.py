@@ -33,7 +33,8 @@ from scipy.spatial import cKDTree
 
 import scan.crease
 from accordion.pattern import Pattern
-from accordion.polyline import densify
+from accordion.plane import fit_plane
+from accordion.polyline import arc_length, densify
 from compare.simulation import run_simulation
 from scan.cli import main
 from scan.synthetic import scan_of_state
@@ -48,10 +49,9 @@ BINS = np.round(np.arange(-0.5, 0.501, 0.1), 2)
 
 def crease_shape(crease, N):
     T = densify(np.asarray(crease, float), 20)
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(T, axis=0), axis=1))])
-    c = T.mean(axis=0)
-    n = np.linalg.svd(T - c, full_matrices=False)[2][2]
-    z = (T - c) @ n
+    s = arc_length(T)
+    plane = fit_plane(T)
+    z = (T - plane.centroid) @ plane.normal
     knots = np.linspace(0.0, s[-1], N + 2)
     pl = np.interp(s, knots, np.interp(knots, s, z))
     return {"out_of_plane_max_mm": float(np.abs(z).max()), "out_of_plane_rms_mm": float(np.sqrt(np.mean(z * z))),
@@ -80,9 +80,8 @@ def section_errors(sim, N, l, w, seed, tmp):
     if code != 0:
         return {"exit": code, "n_sections": 0, "bins": []}
     T = densify(A.crease, 50)
-    sT = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(T, axis=0), axis=1))])
-    c = T.mean(axis=0)
-    n = np.linalg.svd(T - c, full_matrices=False)[2][2]
+    sT = arc_length(T)
+    n = fit_plane(T).normal
     tan = np.gradient(T, axis=0)
     tan /= np.linalg.norm(tan, axis=1)[:, None]
     # the returned crease's sections: of the candidates finished (one _smooth_along call
