@@ -3,7 +3,7 @@
 Two generators (``scan.synthetic``):
 
 * ``scan_of_state``: the flat sheet on a 0.6 mm grid mapped through a simulated
-  equilibrium state of three geometries (``compare.simulation.run_simulation`` at
+  equilibrium state of three geometries (``compare.simulation.truth_state`` at
   h = w/1.5), noise 0.1 mm, 3 holes, 0.5% outliers, random pose.  Truth: the simulated
   central crease and the R the shared measurement gives on it.
 * ``accordion_scan``: idealised geometry (sharp ridge on a circular arc, planar flanks),
@@ -35,7 +35,7 @@ from scipy.spatial import cKDTree
 
 from accordion.pattern import Pattern
 from accordion.polyline import densify
-from compare.simulation import run_simulation
+from compare.simulation import truth_state
 from scan.cli import main
 from scan.synthetic import accordion_scan, scan_of_state
 
@@ -113,7 +113,7 @@ def main_(argv=None):
     results = {"states": [], "ideal": []}
     with tempfile.TemporaryDirectory() as tmp:
         for N, l, w, psi in STATES:
-            sim = run_simulation(Pattern.from_mm_deg(N, l, w, psi0_deg=psi), "medium", h_mm=w / 1.5)
+            sim = truth_state(Pattern.from_mm_deg(N, l, w, psi0_deg=psi), "medium", h_mm=w / 1.5)
             rows = []
             for seed in range(1, args.seeds + 1):
                 A = scan_of_state(sim.vertices, sim.faces, sim.rest_vertices, sim.crease, N, w, l,

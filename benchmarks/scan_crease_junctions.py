@@ -4,7 +4,7 @@ crease's shape, and the cross-sections' error against the distance to the neares
 Two measurements (issue 6, the 0.3 mm crease target):
 
 * the true central crease of each simulated state of ``benchmarks/scan_crease.py``
-  (``compare.simulation.run_simulation`` at h = w/1.5): its largest distance from its
+  (``compare.simulation.truth_state`` at h = w/1.5): its largest distance from its
   SVD plane, and how far that out-of-plane coordinate is from a piecewise-linear function
   with a knot at every junction (the junctions are w apart along the crease);
 * on noise-free scans of two states (``scan.synthetic.scan_of_state``, noise 0, holes and
@@ -35,7 +35,7 @@ import scan.crease
 from accordion.pattern import Pattern
 from accordion.plane import fit_plane
 from accordion.polyline import arc_length, densify
-from compare.simulation import run_simulation
+from compare.simulation import truth_state
 from scan.cli import main
 from scan.synthetic import scan_of_state
 
@@ -109,7 +109,7 @@ def main_():
     results = {"shapes": [], "sections": []}
     sims = {}
     for N, l, w, psi in STATES:
-        sims[(N, l, w, psi)] = sim = run_simulation(Pattern.from_mm_deg(N, l, w, psi0_deg=psi), "medium",
+        sims[(N, l, w, psi)] = sim = truth_state(Pattern.from_mm_deg(N, l, w, psi0_deg=psi), "medium",
                                                     h_mm=w / 1.5)
         results["shapes"].append({"N": N, "l_mm": l, "w_mm": w, "psi0_deg": psi, **crease_shape(sim.crease, N)})
     with tempfile.TemporaryDirectory() as tmp:

@@ -1,7 +1,7 @@
 """The regime measured by analyze-scan against the simulation's own, on scans of
 simulated states, and against exact values on idealised accordions.
 
-* Simulated states (``compare.simulation.run_simulation``, h = w/1.5): scanned with
+* Simulated states (``compare.simulation.truth_state``, h = w/1.5): scanned with
   ``scan.synthetic.scan_of_state`` (0.6 mm grid, noise 0.1 mm, 3 holes, 0.5% outliers,
   random pose).  Truth: the simulation's regime and its evidence (twist contrast, free-edge
   tips), decided by the same rule (``accordion.regime``).  Includes regime II states with
@@ -29,7 +29,7 @@ import numpy as np
 from scan_crease import analyse  # the same in-process analyze-scan run (benchmarks/ is on the path)
 
 from accordion.pattern import Pattern
-from compare.simulation import run_simulation
+from compare.simulation import truth_state
 from scan.synthetic import accordion_scan, buckle_free_edges, ideal_twist_contrast, scan_of_state
 
 OUT = Path(__file__).resolve().parent / "results"
@@ -80,7 +80,7 @@ def main_(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         for N, l, w, psi in STATES:
             t = time.perf_counter()
-            sim = run_simulation(Pattern.from_mm_deg(N, l, w, psi0_deg=psi), "medium", h_mm=w / 1.5)
+            sim = truth_state(Pattern.from_mm_deg(N, l, w, psi0_deg=psi), "medium", h_mm=w / 1.5)
             ev = sim.summary["regime_evidence"]
             st = {"N": N, "l_mm": l, "w_mm": w, "psi0_deg": psi, "sim_seconds": round(time.perf_counter() - t, 1),
                   "sim_regime": ev["regime"], "sim_contrast": ev["twist_contrast"],

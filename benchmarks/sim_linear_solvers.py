@@ -1,10 +1,12 @@
-"""Sparse direct solvers on the simulator's Hessians: QDLDL (used), SuperLU, CHOLMOD.
+"""Sparse direct solvers on the simulator's Hessians: PARDISO (the default), QDLDL, SuperLU, CHOLMOD.
 
 One factorisation and solve of the Hessian of the paper's N=13 l=60 w=14.3 pattern (half
 model) on meshes from 4k to 35k DOFs: medium and fine without holes, and the holes meshes of
 ``--holes --resolution auto`` (h_min = r, r/3, r/6, h_max = w/3).  The Hessian is taken at the
 flat sheet with the seeded imperfection, at the first stage of the protocol (central crease at
-20%).  QDLDL refactors with its symbolic analysis reused (sim.newton.LDLSolver, as in Newton);
+20%).  PARDISO (MKL, through pypardiso: sim.newton.PardisoSolver, symmetric indefinite, two
+threads in CNR mode) and QDLDL (sim.newton.LDLSolver) refactor with their symbolic analysis
+reused, as in Newton;
 SuperLU factors from scratch (scipy has no numeric-only refactorisation); CHOLMOD (supernodal
 Cholesky of SuiteSparse, through cvxopt, which is GPL and not a dependency: the column is
 left empty when cvxopt is not importable) reuses its symbolic analysis, and its time includes
@@ -24,7 +26,7 @@ import scipy.sparse as sp
 
 from accordion.pattern import Pattern
 from sim.assembly import evaluate
-from sim.newton import LDLSolver, superlu_solve
+from sim.newton import LDLSolver, PardisoSolver, _pardiso_available, superlu_solve
 from sim.simulate import make_model
 
 OUT = Path(__file__).parent / "results" / "sim_linear_solvers.md"
@@ -81,22 +83,36 @@ def main():
         ldl(H, b)  # symbolic analysis once, as in a Newton solve
         t_q, xq = _best(ldl, H, b)
         t_s, xs = _best(superlu_solve, H, b, n=1 if H.shape[0] > 20000 else 3)
+        if _pardiso_available():
+            pard = PardisoSolver()
+            pard(H, b)  # analysis once
+            t_p, xp = _best(pard, H, b)
+        else:
+            t_p, xp = None, None
         chol = _cholmod(H)
         t_c, xc = _best(chol, b) if chol else (None, None)
         res = float(np.linalg.norm(H @ xq - b) / np.linalg.norm(b))
         res_c = None if xc is None else float(np.linalg.norm(H @ xc - b) / np.linalg.norm(b))
-        rows.append((label, m.n_dofs, H.nnz, t_q, t_s, t_c, res, res_c))
-        print(f"{label}: {m.n_dofs} DOFs, QDLDL {t_q * 1e3:.1f} ms, SuperLU {t_s * 1e3:.1f} ms, CHOLMOD "
+        res_p = None if xp is None else float(np.linalg.norm(H @ xp - b) / np.linalg.norm(b))
+        rows.append((label, m.n_dofs, H.nnz, t_p, t_q, t_s, t_c, res_p, res, res_c))
+        print(f"{label}: {m.n_dofs} DOFs, PARDISO " + ("-" if t_p is None else f"{t_p * 1e3:.1f} ms")
+              + f", QDLDL {t_q * 1e3:.1f} ms, SuperLU {t_s * 1e3:.1f} ms, CHOLMOD "
               + ("-" if t_c is None else f"{t_c * 1e3:.1f} ms"), flush=True)
     lines = ["# Sparse direct solvers on the simulator's Hessians", "",
              "`.venv/bin/python benchmarks/sim_linear_solvers.py` (N=13 l=60 w=14.3, half model, Hessian at "
              "the flat sheet at stage (20%, 0%); one factorisation + solve, best of three; this 2-core machine).",
-             "", "| mesh | DOFs | nnz(H) | QDLDL (ms) | SuperLU (ms) | CHOLMOD supernodal (ms) "
-             "| relative residual QDLDL / CHOLMOD |", "|---|---|---|---|---|---|---|"]
-    for label, n, nnz, t_q, t_s, t_c, res, res_c in rows:
-        lines.append(f"| {label} | {n} | {nnz} | {t_q * 1e3:.1f} | {t_s * 1e3:.1f} | "
-                     + ("-" if t_c is None else f"{t_c * 1e3:.1f}") + f" | {res:.1e} / "
-                     + ("-" if res_c is None else f"{res_c:.1e}") + " |")
+             "", "| mesh | DOFs | nnz(H) | PARDISO (ms) | QDLDL (ms) | SuperLU (ms) | CHOLMOD supernodal (ms) "
+             "| relative residual PARDISO / QDLDL / CHOLMOD |", "|---|---|---|---|---|---|---|---|"]
+
+    def ms(t):
+        return "-" if t is None else f"{t * 1e3:.1f}"
+
+    def e(r):
+        return "-" if r is None else f"{r:.1e}"
+
+    for label, n, nnz, t_p, t_q, t_s, t_c, res_p, res, res_c in rows:
+        lines.append(f"| {label} | {n} | {nnz} | {ms(t_p)} | {ms(t_q)} | {ms(t_s)} | {ms(t_c)} | "
+                     f"{e(res_p)} / {e(res)} / {e(res_c)} |")
     OUT.write_text("\n".join(lines) + "\n")
     print(f"wrote {OUT}")
 

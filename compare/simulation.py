@@ -10,7 +10,7 @@ import numpy as np
 
 from accordion.pattern import Pattern
 
-__all__ = ["SimShape", "run_simulation", "load_simulation", "curvature_of"]
+__all__ = ["SimShape", "run_simulation", "truth_state", "load_simulation", "curvature_of"]
 
 log = logging.getLogger("creaselab.compare")
 
@@ -58,6 +58,16 @@ def run_simulation(pattern: Pattern, resolution: str = "coarse", **kw) -> SimSha
     x, X, faces, source = full_sheet(res)
     H = mean_curvature(x, X, faces, res.mesh.inside[source])
     return SimShape(summarize(res, resolution, "compare-accordion", kw.get("h_mm")), x, faces, H, X)
+
+
+def truth_state(pattern: Pattern, resolution: str = "coarse", **kw) -> SimShape | None:
+    """:func:`run_simulation` for a state used as generated ground truth (sample_data, the
+    scans of simulated states in tests/scan and benchmarks/scan_*.py): Newton's linear solver
+    is QDLDL, which every platform has, so the same state comes out everywhere; the default
+    PARDISO exists on x86-64 only and its rounding, on sheets with several equilibria, can
+    reach another one (N=9 l=100 w=14.3 at h = w/1.5: a scan whose crease met a facet ridge
+    of QDLDL's state, tests/scan/test_state_scan.py, no longer met it, 2026-12-13)."""
+    return run_simulation(pattern, resolution, linear_solver="qdldl", **kw)
 
 
 def load_simulation(json_path, summary: dict) -> SimShape:

@@ -86,12 +86,12 @@ def simulated_photo() -> None:
     from accordion.measure import measure_crease
     from accordion.pattern import Pattern
     from accordion.polyline import densify
-    from compare.simulation import run_simulation
+    from compare.simulation import truth_state
     from photo.synthetic import Scene, SideCamera, render_side_photo, side_pose
     from sim.export import ply_bytes
 
     pat = Pattern.from_mm_deg(7, 80.0, 14.3)
-    sim = run_simulation(pat, "coarse")
+    sim = truth_state(pat, "coarse")
     Rm, t = side_pose(sim.vertices, sim.crease)
     V, C = sim.vertices @ Rm.T + t, sim.crease @ Rm.T + t
     lo, hi = V[:, :2].min(axis=0), V[:, :2].max(axis=0)

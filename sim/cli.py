@@ -63,11 +63,13 @@ def _parser() -> argparse.ArgumentParser:
                    help="fold the creases as the paper's FEM does, by heating one side: their mid-surface "
                    "also stretches along the crease, by (pi - Psi0) t / (2 A S0) with A = 2.8 (+ mountain, "
                    "- valley; 9.35%% at 90 deg), carried by bars of stiffness E t 2 S0 (sim/crease_bars.py)")
-    p.add_argument("--linear-solver", choices=["qdldl", "cholmod"], default="qdldl",
-                   help="Newton's sparse solver: qdldl (LDL^T, the default) or cholmod (supernodal Cholesky, "
-                   "3-29x faster per factorisation on 4k-34k DOFs; needs cvxopt, which is GPL-3: pip install "
-                   "cvxopt). Results agree to rounding, which can change the equilibrium reached where the "
-                   "sheet has several")
+    p.add_argument("--linear-solver", choices=["auto", "pardiso", "qdldl", "cholmod"], default="auto",
+                   help="Newton's sparse solver: pardiso (MKL PARDISO's supernodal LDL^T, 4.6-11x faster per "
+                   "factorisation than qdldl on 4k-24k DOFs; installed with creaselab on x86-64), qdldl "
+                   "(simplicial LDL^T, BSD, every platform) or cholmod (supernodal Cholesky; needs cvxopt, "
+                   "which is GPL-3: pip install cvxopt); auto (the default): pardiso where it imports, else "
+                   "qdldl. Results agree to rounding, which can change the equilibrium reached where the "
+                   "sheet has several; the JSON's params.linear_solver names the one that ran")
     return p
 
 
@@ -245,6 +247,12 @@ def _handler(args, out) -> dict:
         except ImportError:
             raise InputError("--linear-solver cholmod needs cvxopt (GPL-3, not installed with creaselab): "
                              "pip install cvxopt, or use --linear-solver qdldl") from None
+    if args.linear_solver == "pardiso":
+        from .newton import _pardiso_available
+
+        if not _pardiso_available():
+            raise InputError("--linear-solver pardiso needs pypardiso and MKL (installed with creaselab on "
+                             "x86-64 only): pip install pypardiso, or use --linear-solver qdldl") from None
     half = {"auto": None, "half": True, "full": False}[args.model]
     out.check(OUTPUT_FILES)  # before the work: a file we may not replace is refused now
     try:
@@ -259,7 +267,7 @@ def _handler(args, out) -> dict:
                                else "a coarser --resolution"))
     result = summarize(res, resolution, reason, h_mm)
     result["params"]["holes"] = bool(args.holes)
-    result["params"]["linear_solver"] = args.linear_solver
+    result["params"]["linear_solver"] = res.linear_solver
     if warning:
         result["warnings"].append(warning)
     _write_outputs(res, result, out)

@@ -1,15 +1,18 @@
 """Newton's method with a backtracking line search and a sparse direct solver.
 
-Each iteration solves H d = -g with a sparse LDL^T factorisation (QDLDL, Stellato et al.,
-the OSQP project's solver; :class:`LDLSolver`: AMD ordering and symbolic analysis done once
-per sparsity pattern, only the numeric factorisation per iteration), falling back to
-SuperLU (:func:`superlu_solve`) when a pivot vanishes or the residual is poor.  Measured on
-the N=13 l=60 w=14.3 medium Hessian (3999 DOFs, 2026-12-12): QDLDL 24 ms per factorisation
-and solve, SuperLU 34 ms (MMD on A^T + A, diagonal pivots), cholespy/CHOLMOD 65 ms, RCM +
-LAPACK banded Cholesky 53 ms; PARDISO would be 2-4x faster per research/simulators.md but
-pulls a several-hundred-MB MKL wheel.  CHOLMOD's supernodal Cholesky with its analysis reused
-(:class:`CholmodSolver`, opt-in because cvxopt is GPL-3) is 3-29x faster than QDLDL from 4k
-to 34k DOFs (benchmarks/results/sim_linear_solvers.md).
+Each iteration solves H d = -g with a sparse direct factorisation of H, its symbolic
+analysis done once per sparsity pattern and only the numeric factorisation per iteration:
+by default (where MKL has wheels: x86-64) MKL PARDISO's supernodal LDL^T with Bunch-Kaufman
+pivoting (:class:`PardisoSolver`), elsewhere QDLDL's simplicial LDL^T without pivots
+(Stellato et al., the OSQP project's solver, AMD ordering; :class:`LDLSolver`), either
+falling back to SuperLU (:func:`superlu_solve`) when a pivot vanishes or the residual is
+poor.  Measured per factorisation and solve on the N=13 l=60 w=14.3 half model's Hessians
+(benchmarks/results/sim_linear_solvers.md, 2026-12-13): PARDISO 3.0x faster than QDLDL at
+4k DOFs, 5.4x at 24k, 6.6x at 34k; SuperLU (MMD on A^T + A, diagonal pivots) 1.2-25x slower
+than PARDISO; CHOLMOD's supernodal Cholesky (:class:`CholmodSolver`, opt-in because cvxopt
+is GPL-3) 1.3-2.2x faster than PARDISO where H is positive definite.  Earlier, on the 4k-DOF
+medium Hessian: cholespy/CHOLMOD 65 ms with its analysis redone per call, RCM + LAPACK banded
+Cholesky 53 ms, against QDLDL's 24.
 When d is not a descent direction (H indefinite, e.g. near a saddle or a buckling point)
 the system is shifted, (H + lambda D) d = -g with D = |diag H| and lambda increased
 tenfold until d descends (Levenberg-Marquardt / Nocedal & Wright, Numerical Optimization,
@@ -22,6 +25,9 @@ result (``success=False`` with the residual), never an exception.
 
 from __future__ import annotations
 
+import copy
+import ctypes
+import functools
 import logging
 import time
 from collections.abc import Callable
@@ -31,7 +37,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["LDLSolver", "CholmodSolver", "LINEAR_SOLVERS", "NewtonResult", "newton", "superlu_solve"]
+__all__ = ["LDLSolver", "CholmodSolver", "PardisoSolver", "LINEAR_SOLVERS", "NewtonResult", "newton",
+           "resolve_linear_solver", "superlu_solve"]
 
 log = logging.getLogger("creaselab.sim")
 
@@ -82,9 +89,27 @@ class NewtonResult:
         return bool(self.success)
 
 
+#: accepted solutions: relative residual ||A x - b|| / ||b||, or normwise backward error
+#: ||A x - b||_inf / (||A||_inf ||x||_inf + ||b||_inf) (Higham, Accuracy and Stability of
+#: Numerical Algorithms, 2nd ed., Thm. 7.1), at most these.  The backward error is what a
+#: stable factorisation guarantees; the relative residual alone refused every solver on the
+#: ill-conditioned flat holes Hessians (N=13 l=60 w=14.3 at h_min = r/6: PARDISO, QDLDL and
+#: CHOLMOD all 1.6-1.9e-8 with backward errors of 7e-17, 2026-12-13), each then redone by
+#: SuperLU (3.8 s).  A factorisation without pivots that went wrong leaves both large.
+REL_RESIDUAL = 1e-8
+BACKWARD_ERROR = 1e-12
+
+
 def _solved(A: sp.spmatrix, x: np.ndarray, b: np.ndarray) -> bool:
-    """x is finite and solves A x = b to a relative residual of 1e-8."""
-    return bool(np.all(np.isfinite(x)) and np.linalg.norm(A @ x - b) <= 1e-8 * max(np.linalg.norm(b), 1e-300))
+    """x is finite and solves A x = b to a relative residual of REL_RESIDUAL or a normwise
+    backward error of BACKWARD_ERROR."""
+    if not np.all(np.isfinite(x)):
+        return False
+    r = A @ x - b
+    if np.linalg.norm(r) <= REL_RESIDUAL * max(np.linalg.norm(b), 1e-300):
+        return True
+    norm_A = float(np.max(abs(A).sum(axis=1))) if sp.issparse(A) else float(np.max(np.sum(np.abs(A), axis=1)))
+    return bool(np.max(np.abs(r)) <= BACKWARD_ERROR * (norm_A * np.max(np.abs(x)) + np.max(np.abs(b))))
 
 
 def _sorted_csr(H: sp.spmatrix) -> tuple[sp.csr_matrix, tuple]:
@@ -121,8 +146,9 @@ class LDLSolver:
     Newton's Hessians keep one sparsity pattern, so the ordering (AMD) and elimination tree
     are computed at the first call and every later call with the same pattern only refactors
     the values (``qdldl.Solver.update``).  No pivoting: when a pivot vanishes, the solution
-    is not finite or its relative residual exceeds 1e-8 (an indefinite matrix badly
-    factored without pivots), the system is solved by :func:`superlu_solve` instead.
+    is not finite or neither its relative residual nor its backward error is small
+    (:func:`_solved`; an indefinite matrix badly factored without pivots), the system is
+    solved by :func:`superlu_solve` instead.
     """
 
     def __init__(self):
@@ -225,8 +251,151 @@ class CholmodSolver(LDLSolver):
         return super().__call__(A, b)
 
 
+class PardisoSolver(LDLSolver):
+    """Solve H x = b by MKL PARDISO's supernodal LDL^T for symmetric indefinite matrices
+    (mtype -2: Bunch-Kaufman pivoting inside supernodes, METIS nested-dissection ordering,
+    Schenk & Gaertner, Future Gener. Comput. Syst. 20, 2004), through pypardiso, with the
+    symbolic analysis (phase 11) done once per sparsity pattern and only the numeric
+    factorisation (phase 22) and the solve (phase 33) per call.
+
+    A perturbed pivot (a singular or nearly singular H), a PARDISO error or a poor residual
+    (:func:`_solved`) sends the system to :class:`LDLSolver` (QDLDL, then SuperLU); the
+    inertia (:meth:`negative_pivots`) is PARDISO's count of negative pivots when no pivot
+    was perturbed, QDLDL's otherwise.  Two threads in PARDISO's conditional numerical
+    reproducibility mode (iparm[33]): with free threading the solutions of an indefinite
+    24k-DOF Hessian differed in their last bits between runs (2026-12-13), which on a sheet
+    with several equilibria can change the one reached; in CNR mode they were identical in
+    every run, at 82-88 ms against 82-84 ms free (one thread: 98-101 ms; at 4k DOFs 5.5-8.0,
+    4.5-4.8 and 13.7-14.2 ms).  Measured (benchmarks/results/sim_linear_solvers.md, one numeric
+    factorisation + solve on the N=13 l=60 w=14.3 half model's Hessians): 3.0x faster than
+    QDLDL at 4k DOFs, 5.4x at 24k and 6.6x at 34k (holes); CHOLMOD's supernodal Cholesky
+    (GPL) is 1.3-2.2x faster still where H is positive definite.  MKL is under Intel's Simplified
+    Software License (redistributable, not open source) and pypardiso is BSD-3: a
+    dependency on x86-64, where MKL has wheels; elsewhere QDLDL is used.
+    """
+
+    MTYPE = -2  # real symmetric indefinite
+    THREADS = 2  # fixed, so that every machine computes the same bits
+    CNR = True
+    _MKL_DOMAIN_PARDISO = 4
+
+    def __init__(self):
+        super().__init__()
+        _pardiso_template()  # ImportError here, before any work
+        self._ps = None
+        self._pkey = None
+        self._pupper = None
+
+    def __del__(self):
+        if getattr(self, "_ps", None) is not None:
+            try:
+                self._ps.free_memory(everything=True)
+            except Exception:  # noqa: BLE001  (interpreter shutdown: nothing to free)
+                pass
+
+    def _pardiso(self, phase: int, U: sp.csr_matrix, b: np.ndarray) -> np.ndarray:
+        self._ps.set_phase(phase)
+        return self._ps._call_pardiso(U, b)
+
+    def _pfactor(self, H: sp.spmatrix, b: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """Numeric factorisation of H (analysis when its pattern is new); returns (H as CSR,
+        its upper triangle).  Raises pypardiso's PyPardisoError on failure."""
+        A, key = _sorted_csr(H)
+        if key != self._pkey:
+            if self._ps is not None:
+                self._ps.free_memory(everything=True)
+            rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+            mask = A.indices >= rows  # upper triangle of the CSR rows, as PARDISO's symmetric types take
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[mask], minlength=A.shape[0]))])
+            self._pupper = (mask, A.indices[mask].astype(np.int32), indptr.astype(np.int32))
+            ps = self._ps = _new_pardiso(self.MTYPE)
+            ps.libmkl.MKL_Domain_Set_Num_Threads(ctypes.c_int(self.THREADS), ctypes.c_int(self._MKL_DOMAIN_PARDISO))
+            ps.iparm[33] = self.THREADS if self.CNR else 0  # reproducible bits with this many threads
+            ps.set_iparm(1, 1)    # iparm given here, not PARDISO's defaults
+            ps.set_iparm(2, 2)    # METIS nested dissection
+            ps.set_iparm(10, 8)   # perturb pivots below 1e-8 ||A|| (counted in iparm[13])
+            ps.set_iparm(11, 1)   # symmetric scaling and
+            ps.set_iparm(13, 1)   # weighted matching, as recommended for symmetric indefinite systems
+            self._pkey = None
+            mask, indices, indptr = self._pupper
+            U = sp.csr_matrix((A.data[mask], indices, indptr), shape=A.shape)
+            self._pardiso(11, U, b)
+            self._pkey = key
+        mask, indices, indptr = self._pupper
+        U = sp.csr_matrix((A.data[mask], indices, indptr), shape=A.shape)
+        self._pardiso(22, U, b)
+        return A, U
+
+    def __call__(self, H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
+        from pypardiso.pardiso_wrapper import PyPardisoError
+
+        b = np.asarray(b, float)
+        try:
+            A, U = self._pfactor(H, b)
+            if self._ps.iparm[13] == 0:  # no perturbed pivot
+                x = self._pardiso(33, U, b)
+                if _solved(A, x, b):
+                    return x
+        except PyPardisoError:
+            self._pkey = None
+            A = H
+        return super().__call__(A, b)
+
+    def negative_pivots(self, H: sp.spmatrix) -> int:
+        """Number of negative eigenvalues of H (PARDISO's inertia; QDLDL's when a pivot was
+        perturbed); -1 when it cannot be told."""
+        from pypardiso.pardiso_wrapper import PyPardisoError
+
+        try:
+            self._pfactor(H, np.zeros(H.shape[0]))
+        except PyPardisoError:
+            self._pkey = None
+            return super().negative_pivots(H)
+        iparm = self._ps.iparm
+        if iparm[13] == 0 and iparm[21] + iparm[22] == H.shape[0]:
+            return int(iparm[22])
+        return super().negative_pivots(H)
+
+
+@functools.cache
+def _pardiso_template():
+    """One pypardiso solver, made once: its constructor finds MKL's mkl_rt by a recursive glob
+    of sys.prefix (0.5 s each time, measured 2026-12-13), so later solvers are copies of it."""
+    from pypardiso import PyPardisoSolver
+
+    return PyPardisoSolver(mtype=PardisoSolver.MTYPE)
+
+
+def _new_pardiso(mtype: int):
+    """A fresh pypardiso solver (its own PARDISO handle and iparm) sharing the loaded MKL."""
+    ps = copy.copy(_pardiso_template())
+    ps.pt = np.zeros_like(ps.pt)
+    ps.iparm = np.zeros_like(ps.iparm)
+    ps.perm = np.zeros_like(ps.perm)
+    ps.set_matrix_type(mtype)
+    return ps
+
+
+def _pardiso_available() -> bool:
+    try:
+        import pypardiso  # noqa: F401
+    except (ImportError, OSError):
+        return False
+    return True
+
+
 #: the linear solvers simulate() can use (``linear_solver=``)
-LINEAR_SOLVERS = {"qdldl": LDLSolver, "cholmod": CholmodSolver}
+LINEAR_SOLVERS = {"qdldl": LDLSolver, "cholmod": CholmodSolver, "pardiso": PardisoSolver}
+
+
+def resolve_linear_solver(name: str) -> str:
+    """The solver ``name`` stands for: 'auto' is 'pardiso' where pypardiso (MKL) imports,
+    else 'qdldl'; other names are returned as given (ValueError if unknown)."""
+    if name == "auto":
+        return "pardiso" if _pardiso_available() else "qdldl"
+    if name not in LINEAR_SOLVERS:
+        raise ValueError(f"linear_solver must be 'auto' or one of {sorted(LINEAR_SOLVERS)}, got {name!r}")
+    return name
 
 
 def newton(

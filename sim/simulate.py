@@ -22,7 +22,7 @@ from accordion.pattern import Pattern
 from .assembly import Model, build_model, evaluate
 from .boundary import rigid_constraints
 from .mesh import Mesh, _hinges, accordion_mesh
-from .newton import LINEAR_SOLVERS, LDLSolver, NewtonResult, newton
+from .newton import LINEAR_SOLVERS, LDLSolver, NewtonResult, newton, resolve_linear_solver
 from .protocol import folding_stages, substages
 
 __all__ = ["SimResult", "simulate", "make_model", "GTOL_REL"]
@@ -69,6 +69,8 @@ class SimResult:
         path was a saddle and was left (then ``model`` and ``mesh`` are the full model's, from
         that stage on), the stage, the negative pivots and lowest eigenvalue of the full
         Hessian there and the energies (N mm, whole sheet) of the symmetric and the new state.
+    linear_solver : str
+        Newton's sparse solver that ran ('pardiso', 'qdldl' or 'cholmod').
     """
 
     pattern: Pattern
@@ -87,6 +89,7 @@ class SimResult:
     elapsed: float = 0.0
     symmetry: dict | None = None
     start: dict | None = None
+    linear_solver: str = "qdldl"
 
     def __bool__(self) -> bool:
         return bool(self.success)
@@ -117,7 +120,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
              model: Model | None = None, holes: bool = False, mirror_check: bool = True,
              crease_strain: float = 0.0, sizes: tuple[float, float] | None = None,
-             start: SimResult | None = None, linear_solver: str = "qdldl") -> SimResult:
+             start: SimResult | None = None, linear_solver: str = "auto") -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -165,13 +168,15 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         equilibrium near the start this is the protocol's; where it has several the one
         reached depends on the start (measured 1-2.5% from the protocol's R, docs/sim.md,
         "Mesh sequencing").
-    linear_solver : {'qdldl', 'cholmod'}
-        Newton's sparse solver (:data:`sim.newton.LINEAR_SOLVERS`): QDLDL's LDL^T (the
-        default, BSD) or CHOLMOD's supernodal Cholesky (needs cvxopt, GPL-3; 3-29x faster per
-        factorisation from 4k to 34k DOFs, benchmarks/results/sim_linear_solvers.md).
+    linear_solver : {'auto', 'pardiso', 'qdldl', 'cholmod'}
+        Newton's sparse solver (:data:`sim.newton.LINEAR_SOLVERS`): MKL PARDISO's supernodal
+        LDL^T ('auto' where pypardiso imports: x86-64), QDLDL's simplicial LDL^T ('auto'
+        elsewhere; BSD) or CHOLMOD's supernodal Cholesky (needs cvxopt, GPL-3).  Per
+        factorisation PARDISO is 4.6x faster than QDLDL at 4k DOFs and 7-11x at 24k
+        (benchmarks/results/sim_linear_solvers.md).  Which one ran is
+        ``SimResult.linear_solver``.
     """
-    if linear_solver not in LINEAR_SOLVERS:
-        raise ValueError(f"linear_solver must be one of {sorted(LINEAR_SOLVERS)}, got {linear_solver!r}")
+    linear_solver = resolve_linear_solver(linear_solver)
     new_solver = LINEAR_SOLVERS[linear_solver]
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
@@ -275,7 +280,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     energy["total"] = factor * ev.energy
     return SimResult(pattern, mesh, model, np.asarray(x).reshape(-1, 3), bool(res.success), res.message,
                      nit, res.residual_norm, energy, stages_log, escapes, t_solve, t_eval,
-                     time.perf_counter() - t_start, symmetry, start_info)
+                     time.perf_counter() - t_start, symmetry, start_info, linear_solver)
 
 
 #: holes meshes: the largest change of an edge's end-to-end vector per Newton step, as a
@@ -408,7 +413,7 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new
     The half model only admits deformations symmetric about the middle transverse crease, so
     a state that is stable there can be a saddle of the whole sheet (antisymmetric modes: the
     paper's "buckle out of symmetry").  The state is completed by its mirror image in the full
-    model, whose Hessian is factored (LDL^T, QDLDL): no negative pivot means no negative
+    model, whose Hessian is factored (LDL^T, ``new_solver``'s inertia): no negative pivot means no negative
     eigenvalue (Sylvester's law of inertia) and the state is kept.  Otherwise the lowest
     eigenvalue is computed (:func:`lowest_mode`); below the saddle threshold the state is
     pushed along that mode (both signs) and re-solved in the full model at this stage, and the
@@ -418,7 +423,7 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new
     """
     xf = _mirror_image(model, x, full)
     ev = evaluate(full, xf, stage[0], stage[1], order=2)
-    n_neg = LDLSolver().negative_pivots(ev.hess)  # -1: not factorable without pivots, ask the eigenvalue
+    n_neg = new_solver().negative_pivots(ev.hess)  # -1: inertia unknown, ask the eigenvalue
     info = {"stage": [float(stage[0]), float(stage[1])], "negative_pivots": n_neg}
     if n_neg == 0:
         return xf, info, None

@@ -12,7 +12,7 @@ import trimesh
 from accordion.measure import measure_crease
 from accordion.pattern import Pattern
 from accordion.polyline import densify
-from compare.simulation import run_simulation
+from compare.simulation import truth_state
 from scan.cli import main
 from scan.synthetic import scan_of_state
 
@@ -28,7 +28,7 @@ def scene_distance(V, F, points):
 
 @pytest.fixture(scope="module")
 def state():
-    sim = run_simulation(Pattern.from_mm_deg(5, 30.0, 14.3, psi0_deg=120.0), "medium", h_mm=14.3 / 1.5)
+    sim = truth_state(Pattern.from_mm_deg(5, 30.0, 14.3, psi0_deg=120.0), "medium", h_mm=14.3 / 1.5)
     assert sim is not None
     return sim
 
@@ -145,7 +145,7 @@ def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path
 def long_state():
     """The simulated N=9 l=100 w=14.3 state (regime II, l/w = 7): its end faces turn by
     24-26 deg at the first and last junctions (the faces between by 3-14 deg)."""
-    sim = run_simulation(Pattern.from_mm_deg(9, 100.0, 14.3, psi0_deg=90.0), "medium", h_mm=14.3 / 1.5)
+    sim = truth_state(Pattern.from_mm_deg(9, 100.0, 14.3, psi0_deg=90.0), "medium", h_mm=14.3 / 1.5)
     assert sim is not None
     return sim
 
@@ -215,7 +215,7 @@ def test_free_edge_tips_found_off_their_creases_do_not_decide_buckling(long_stat
 def bent_face_state():
     """The simulated N=7 l=50 w=12 Psi0=110 state (regime II): its faces bend away from
     the crease, steep next to it and flatter 3-5 mm out."""
-    sim = run_simulation(Pattern.from_mm_deg(7, 50.0, 12.0, psi0_deg=110.0), "medium", h_mm=12.0 / 1.5)
+    sim = truth_state(Pattern.from_mm_deg(7, 50.0, 12.0, psi0_deg=110.0), "medium", h_mm=12.0 / 1.5)
     assert sim is not None
     return sim
 

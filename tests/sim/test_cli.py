@@ -298,9 +298,29 @@ def test_cholmod_without_cvxopt_exits_2_before_any_work(capsys, monkeypatch, tmp
 
 
 def test_the_linear_solver_is_reported(capsys):
+    # the one that ran: auto resolves to pardiso where pypardiso imports, else qdldl
+    from sim.newton import resolve_linear_solver
+
     argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--h-mm", "5", "--json", "--quiet"]
     assert main(argv) == 0
+    auto = json.loads(capsys.readouterr().out)["params"]["linear_solver"]
+    assert auto == resolve_linear_solver("auto") and auto in ("pardiso", "qdldl")
+    assert main(argv + ["--linear-solver", "qdldl"]) == 0
     assert json.loads(capsys.readouterr().out)["params"]["linear_solver"] == "qdldl"
+
+
+def test_auto_falls_back_to_qdldl_and_pardiso_without_mkl_exits_2(capsys, monkeypatch, tmp_path):
+    import sys
+
+    from sim.newton import resolve_linear_solver
+
+    monkeypatch.setitem(sys.modules, "pypardiso", None)  # import pypardiso raises ImportError
+    assert resolve_linear_solver("auto") == "qdldl"
+    out = tmp_path / "run"
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--linear-solver", "pardiso", "--out", str(out)]
+    assert main(argv) == 2
+    assert "error: --linear-solver pardiso needs pypardiso" in capsys.readouterr().err
+    assert not out.exists() or not any(out.iterdir())
 
 
 def test_medium_with_holes_starts_from_medium_without_holes(capsys):

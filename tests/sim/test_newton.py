@@ -1,4 +1,5 @@
-"""The Newton solver's linear algebra: sim.newton.LDLSolver against dense solves."""
+"""The Newton solver's linear algebra: sim.newton's LDLSolver, CholmodSolver and PardisoSolver
+against dense solves."""
 
 import numpy as np
 import scipy.sparse as sp
@@ -133,3 +134,75 @@ def test_cholmod_matches_a_dense_solve_and_hands_indefinite_systems_to_ldl():
     A3 = _spd(300, np.random.default_rng(2))
     np.testing.assert_allclose(solve(A3, b), np.linalg.solve(A3.toarray(), b), rtol=1e-9, atol=1e-12)
     assert solve._chol[4] is not symbolic
+
+
+def _pardiso():
+    import pytest
+
+    pytest.importorskip("pypardiso")
+    from sim.newton import PardisoSolver
+
+    return PardisoSolver()
+
+
+def test_pardiso_matches_a_dense_solve_reuses_its_analysis_and_solves_indefinite_systems(monkeypatch):
+    solve = _pardiso()
+    rng = np.random.default_rng(3)
+    A = _spd(300, rng)
+    b = rng.normal(size=300)
+    np.testing.assert_allclose(solve(A, b), np.linalg.solve(A.toarray(), b), rtol=1e-9, atol=1e-12)
+    handle = solve._ps
+    # same pattern, new values, indefinite: PARDISO's Bunch-Kaufman LDL^T solves it itself
+    # (the QDLDL / SuperLU fallback would raise here), with the analysis kept
+    def no_fallback(self, H, b):
+        raise AssertionError("fell back to QDLDL")
+
+    monkeypatch.setattr(LDLSolver, "__call__", no_fallback)
+    A2 = A.copy()
+    A2.data *= 0.7
+    A2.setdiag(A2.diagonal() - 0.3)
+    assert np.linalg.eigvalsh(A2.toarray()).min() < 0
+    np.testing.assert_allclose(solve(A2, b), np.linalg.solve(A2.toarray(), b), rtol=1e-8, atol=1e-10)
+    assert solve._ps is handle
+    # a new pattern: a new analysis
+    A3 = _spd(300, np.random.default_rng(4))
+    np.testing.assert_allclose(solve(A3, b), np.linalg.solve(A3.toarray(), b), rtol=1e-9, atol=1e-12)
+    assert solve._ps is not handle
+
+
+def test_pardiso_hands_a_perturbed_pivot_to_ldl_and_counts_negative_eigenvalues():
+    # the zero-pivot matrix of test_ldl_falls_back_when_a_pivot_vanishes: solved exactly
+    A = sp.csr_matrix((np.array([0.0, 1.0, 1.0, 0.0, 2.0, 2.0, 5.0]),
+                       np.array([0, 1, 0, 1, 2, 1, 2]), np.array([0, 2, 5, 7])), shape=(3, 3))
+    b = np.array([1.0, 2.0, 3.0])
+    np.testing.assert_allclose(_pardiso()(A, b), np.linalg.solve(A.toarray(), b), atol=1e-12)
+    rng = np.random.default_rng(1)
+    Q, _ = np.linalg.qr(rng.normal(size=(40, 40)))
+    lam = np.r_[-3.0, -0.5, -1e-3, rng.uniform(0.1, 5.0, 37)]
+    assert _pardiso().negative_pivots(sp.csr_matrix(Q @ np.diag(lam) @ Q.T)) == 3
+    assert _pardiso().negative_pivots(sp.csr_matrix(Q @ np.diag(np.abs(lam)) @ Q.T)) == 0
+    # singular (a zero eigenvalue): PARDISO perturbs a pivot, so the count is QDLDL's or -1
+    S = sp.csr_matrix(Q @ np.diag(np.r_[0.0, -1.0, rng.uniform(0.1, 5.0, 38)]) @ Q.T)
+    assert _pardiso().negative_pivots(S) == LDLSolver().negative_pivots(S)
+
+
+def test_pardiso_gives_the_same_bits_in_every_run():
+    """Two threads in CNR mode: 16 fresh solvers give identical solutions of an indefinite
+    system.  With free threading (PardisoSolver.CNR = False) this matrix's solutions took one
+    of two bit patterns, both in each of three runs of 16 (2026-12-13)."""
+    rng = np.random.default_rng(5)
+    m = 60  # a 60 x 60 grid, 2 coupled DOFs per node: 7200 DOFs, 14 negative eigenvalues
+    T = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(m, m))
+    lap = sp.kron(T, sp.identity(m)) + sp.kron(sp.identity(m), T)
+    A = sp.kron(lap, np.ones((2, 2)) + np.eye(2))
+    A = sp.csr_matrix(A - 0.05 * sp.identity(A.shape[0]) + sp.diags(rng.uniform(0.0, 1e-3, A.shape[0])))
+    b = rng.normal(size=A.shape[0])
+    x = [_pardiso()(A, b) for _ in range(16)]
+    assert np.linalg.norm(A @ x[0] - b) <= 1e-12 * np.linalg.norm(b)
+    assert all(np.array_equal(x[0], xi) for xi in x[1:])
+    # inertia: the unperturbed matrix's eigenvalues are c (l_i + l_j) - 0.05 with c = 1, 3 and
+    # l_k = 2 - 2 cos(k pi / (m + 1)); none lies within the diagonal's 1e-3 of zero (Weyl)
+    lk = 2.0 - 2.0 * np.cos(np.arange(1, m + 1) * np.pi / (m + 1))
+    mu = np.concatenate([c * (lk[:, None] + lk[None, :]).ravel() - 0.05 for c in (1.0, 3.0)])
+    assert np.min(np.abs(mu)) > 2e-3
+    assert _pardiso().negative_pivots(A) == int(np.sum(mu < 0))

@@ -82,6 +82,18 @@ def test_cholmod_folds_to_the_same_equilibrium_as_qdldl(pair):
     assert res.energy["total"] == pytest.approx(half.energy["total"], rel=1e-9)
 
 
+def test_pardiso_folds_to_the_same_equilibrium_as_qdldl(pair):
+    # MKL PARDISO (the default where it imports) against QDLDL on a pattern with one
+    # equilibrium near the protocol's path: rounding apart, the same state
+    pytest.importorskip("pypardiso")
+    p, half, _ = pair
+    res = simulate(p, h_mm=5.0, half=True, linear_solver="pardiso")
+    ref = simulate(p, h_mm=5.0, half=True, linear_solver="qdldl")
+    assert res.success and res.linear_solver == "pardiso" and ref.linear_solver == "qdldl"
+    assert measure_R(res)[0].R == pytest.approx(measure_R(ref)[0].R, rel=1e-6)
+    assert res.energy["total"] == pytest.approx(ref.energy["total"], rel=1e-9)
+
+
 def test_an_unknown_linear_solver_is_refused():
     with pytest.raises(ValueError, match="linear_solver"):
-        simulate(Pattern(N=3, l=12.0, w=10.0), h_mm=5.0, linear_solver="pardiso")
+        simulate(Pattern(N=3, l=12.0, w=10.0), h_mm=5.0, linear_solver="mumps")
