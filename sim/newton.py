@@ -388,11 +388,21 @@ def _pardiso_available() -> bool:
 LINEAR_SOLVERS = {"qdldl": LDLSolver, "cholmod": CholmodSolver, "pardiso": PardisoSolver}
 
 
-def resolve_linear_solver(name: str) -> str:
-    """The solver ``name`` stands for: 'auto' is 'pardiso' where pypardiso (MKL) imports,
-    else 'qdldl'; other names are returned as given (ValueError if unknown)."""
+#: 'auto' takes QDLDL below this many free DOFs: PARDISO's fixed cost per call (~0.3 ms)
+#: exceeds QDLDL's whole solve there.  Per factorisation + solve (2026-12-13, QDLDL / PARDISO):
+#: coarse N=5 (93 DOFs) 0.09 / 0.34 ms, coarse N=13 (213) 0.19 / 0.52, N=3 h=w/1.5 (283)
+#: 0.61 / 0.84, N=5 h=w/1.5 (491) 1.23 / 1.20, N=3 medium (567) 1.41 / 1.22, N=7 medium (1403)
+#: 4.47 / 2.63 ms.
+AUTO_PARDISO_MIN_DOFS = 500
+
+
+def resolve_linear_solver(name: str, n_dofs: int | None = None) -> str:
+    """The solver ``name`` stands for: 'auto' is 'pardiso' where pypardiso (MKL) imports and
+    the model has at least AUTO_PARDISO_MIN_DOFS free DOFs (``n_dofs``; None: any size), else
+    'qdldl'; other names are returned as given (ValueError if unknown)."""
     if name == "auto":
-        return "pardiso" if _pardiso_available() else "qdldl"
+        small = n_dofs is not None and n_dofs < AUTO_PARDISO_MIN_DOFS
+        return "pardiso" if _pardiso_available() and not small else "qdldl"
     if name not in LINEAR_SOLVERS:
         raise ValueError(f"linear_solver must be 'auto' or one of {sorted(LINEAR_SOLVERS)}, got {name!r}")
     return name

@@ -170,14 +170,14 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         "Mesh sequencing").
     linear_solver : {'auto', 'pardiso', 'qdldl', 'cholmod'}
         Newton's sparse solver (:data:`sim.newton.LINEAR_SOLVERS`): MKL PARDISO's supernodal
-        LDL^T ('auto' where pypardiso imports: x86-64), QDLDL's simplicial LDL^T ('auto'
-        elsewhere; BSD) or CHOLMOD's supernodal Cholesky (needs cvxopt, GPL-3).  Per
+        LDL^T ('auto' where pypardiso imports, x86-64, from 500 free DOFs up), QDLDL's
+        simplicial LDL^T ('auto' elsewhere and on smaller models; BSD) or CHOLMOD's
+        supernodal Cholesky (needs cvxopt, GPL-3).  Per
         factorisation PARDISO is 4.6x faster than QDLDL at 4k DOFs and 7-11x at 24k
         (benchmarks/results/sim_linear_solvers.md).  Which one ran is
         ``SimResult.linear_solver``.
     """
-    linear_solver = resolve_linear_solver(linear_solver)
-    new_solver = LINEAR_SOLVERS[linear_solver]
+    resolve_linear_solver(linear_solver)  # an unknown name: ValueError before any work
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
     if model is not None:
@@ -192,6 +192,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             half = False
     model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, sizes)
     mesh = model.mesh
+    linear_solver = resolve_linear_solver(linear_solver, model.n_dofs)
+    new_solver = LINEAR_SOLVERS[linear_solver]
     if start is not None:
         from .transfer import transfer_state
 

@@ -298,14 +298,21 @@ def test_cholmod_without_cvxopt_exits_2_before_any_work(capsys, monkeypatch, tmp
 
 
 def test_the_linear_solver_is_reported(capsys):
-    # the one that ran: auto resolves to pardiso where pypardiso imports, else qdldl
-    from sim.newton import resolve_linear_solver
+    # the one that ran: auto is qdldl below AUTO_PARDISO_MIN_DOFS free DOFs (349 here) and
+    # pardiso from there up where pypardiso imports (1061 DOFs), else qdldl
+    from sim.newton import AUTO_PARDISO_MIN_DOFS, _pardiso_available
 
-    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--h-mm", "5", "--json", "--quiet"]
-    assert main(argv) == 0
-    auto = json.loads(capsys.readouterr().out)["params"]["linear_solver"]
-    assert auto == resolve_linear_solver("auto") and auto in ("pardiso", "qdldl")
-    assert main(argv + ["--linear-solver", "qdldl"]) == 0
+    small = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--h-mm", "5", "--json", "--quiet"]
+    assert main(small) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["n_dofs"] < AUTO_PARDISO_MIN_DOFS and d["params"]["linear_solver"] == "qdldl"
+    larger = ["--N", "5", "--l-mm", "20", "--w-mm", "10", "--resolution", "medium", "--model", "half", "--json",
+              "--quiet"]
+    assert main(larger) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["n_dofs"] >= AUTO_PARDISO_MIN_DOFS
+    assert d["params"]["linear_solver"] == ("pardiso" if _pardiso_available() else "qdldl")
+    assert main(larger + ["--linear-solver", "qdldl"]) == 0
     assert json.loads(capsys.readouterr().out)["params"]["linear_solver"] == "qdldl"
 
 
@@ -315,7 +322,7 @@ def test_auto_falls_back_to_qdldl_and_pardiso_without_mkl_exits_2(capsys, monkey
     from sim.newton import resolve_linear_solver
 
     monkeypatch.setitem(sys.modules, "pypardiso", None)  # import pypardiso raises ImportError
-    assert resolve_linear_solver("auto") == "qdldl"
+    assert resolve_linear_solver("auto", 10**5) == "qdldl"
     out = tmp_path / "run"
     argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--linear-solver", "pardiso", "--out", str(out)]
     assert main(argv) == 2
