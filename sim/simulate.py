@@ -347,22 +347,32 @@ def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline, solve=None
                   max_step=max_step, deadline=deadline)
 
 
-def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0)):
+def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
     """Lowest eigenvalue (N/mm) and mode of the Hessian on the free DOFs.
 
     Shift-invert Lanczos about a small negative shift; returns (nan, None) if ARPACK fails.
     The start vector is seeded and the mode's sign fixed (its largest component positive):
     ARPACK's own random start made the saddle escape, and so the state reached, differ
     between runs (measured 2026-12-12: N=7 l=15 w=10 at h = w/1.5 ended as one or the other
-    of two mirror-image states in three fresh processes).
+    of two mirror-image states in three fresh processes).  ``new_solver`` (a class of
+    :data:`sim.newton.LINEAR_SOLVERS`) factors the shifted Hessian once for the Lanczos
+    iterations (``factorized``); None: ARPACK's own SuperLU.  Measured 2026-12-13 on the
+    N=13 l=60 w=14.3 half model at the flat sheet: 3965 DOFs 0.32 s with SuperLU, 24281 DOFs
+    (holes, r/3) 3.58 s.
     """
+    import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
     H = evaluate(model, x, stage[0], stage[1], order=2).hess
     scale = float(np.mean(np.abs(H.diagonal())))
+    sigma = -1e-8 * scale
     v0 = np.random.default_rng(0).uniform(-1.0, 1.0, H.shape[0])
+    opinv = None
+    if new_solver is not None:
+        solve = new_solver().factorized((H - sigma * sp.identity(H.shape[0], format="csr")).tocsr())
+        opinv = spla.LinearOperator(H.shape, matvec=lambda b: solve(np.ravel(b)), dtype=float)
     try:
-        vals, vecs = spla.eigsh(H, k=1, sigma=-1e-8 * scale, which="LM", tol=1e-6, maxiter=2000, v0=v0)
+        vals, vecs = spla.eigsh(H, k=1, sigma=sigma, which="LM", tol=1e-6, maxiter=2000, v0=v0, OPinv=opinv)
     except (spla.ArpackNoConvergence, RuntimeError, ValueError):
         return math.nan, None
     v = vecs[:, 0]
@@ -374,7 +384,7 @@ def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=
     res = None
     threshold, hmin = _saddle_threshold(model)
     for _ in range(max_escapes):
-        lam, v = lowest_mode(model, x, stage)
+        lam, v = lowest_mode(model, x, stage, type(solver) if solver is not None else None)
         if not (lam < threshold) or v is None:
             break
         log.info("  negative curvature (lowest eigenvalue %.3g N/mm): leaving the saddle", lam)
@@ -429,7 +439,7 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new
     info = {"stage": [float(stage[0]), float(stage[1])], "negative_pivots": n_neg}
     if n_neg == 0:
         return xf, info, None
-    lam, v = lowest_mode(full, xf, stage)
+    lam, v = lowest_mode(full, xf, stage, new_solver)
     threshold, hmin = _saddle_threshold(full)
     info.update({"lowest_eigenvalue_full_N_per_mm": lam, "threshold_N_per_mm": threshold})
     if not (lam < threshold) or v is None:

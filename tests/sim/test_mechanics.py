@@ -127,6 +127,13 @@ def test_saddle_is_detected_and_left():
     spla.eigsh(evaluate(model, x, 0, 0).hess, k=2, sigma=0.0)
     assert np.array_equal(lowest_mode(model, x, (0.0, 0.0))[1], v)
     assert v[np.argmax(np.abs(v))] > 0
+    # the shifted Hessian factored once by Newton's own solvers: the same eigenpair
+    from sim.newton import LINEAR_SOLVERS, _pardiso_available
+
+    for name in ("qdldl", "pardiso") if _pardiso_available() else ("qdldl",):
+        lam_s, v_s = lowest_mode(model, x, (0.0, 0.0), LINEAR_SOLVERS[name])
+        assert lam_s == pytest.approx(lam, rel=1e-8)
+        np.testing.assert_allclose(v_s, v, atol=1e-8)
     e_flat = evaluate(model, x, 0, 0, 0).energy
     x2, res, n = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0, deadline=None)
     assert n >= 1 and res.success
