@@ -276,16 +276,21 @@ class PardisoSolver(LDLSolver):
     24k-DOF Hessian differed in their last bits between runs (2026-12-13), which on a sheet
     with several equilibria can change the one reached; in CNR mode they were identical in
     every run, at 82-88 ms against 82-84 ms free (one thread: 98-101 ms; at 4k DOFs 5.5-8.0,
-    4.5-4.8 and 13.7-14.2 ms).  Measured (benchmarks/results/sim_linear_solvers.md, one numeric
-    factorisation + solve on the N=13 l=60 w=14.3 half model's Hessians): 3.0x faster than
-    QDLDL at 4k DOFs, 5.4x at 24k and 6.6x at 34k (holes); CHOLMOD's supernodal Cholesky
-    (GPL) is 1.3-2.2x faster still where H is positive definite.  MKL is under Intel's Simplified
-    Software License (redistributable, not open source) and pypardiso is BSD-3: a
-    dependency on x86-64, where MKL has wheels; elsewhere QDLDL is used.
+    4.5-4.8 and 13.7-14.2 ms), and the same with one thread running as with two.  Measured
+    (benchmarks/results/sim_linear_solvers.md, one numeric factorisation + solve on the N=13
+    l=60 w=14.3 half model's Hessians): 3.0x faster than QDLDL at 4k DOFs, 5.4x at 24k and
+    6.6x at 34k (holes); CHOLMOD's supernodal Cholesky (GPL) is 1.3-2.2x faster still where H
+    is positive definite.  MKL is under Intel's Simplified Software License (redistributable,
+    not open source) and pypardiso is BSD-3: a dependency on x86-64, where MKL has wheels;
+    elsewhere QDLDL is used.
     """
 
     MTYPE = -2  # real symmetric indefinite
-    THREADS = 2  # fixed, so that every machine computes the same bits
+    #: threads PARDISO runs (sweep-accordion's workers set 1: they fill the cores themselves)
+    THREADS = 2
+    #: CNR mode computes the bits of this many threads whatever THREADS is (measured equal for
+    #: 1 and 2 threads on 4k- and 24k-DOF indefinite Hessians, 2026-12-13)
+    CNR_THREADS = 2
     CNR = True
     _MKL_DOMAIN_PARDISO = 4
 
@@ -320,7 +325,7 @@ class PardisoSolver(LDLSolver):
             self._pupper = (mask, A.indices[mask].astype(np.int32), indptr.astype(np.int32))
             ps = self._ps = _new_pardiso(self.MTYPE)
             ps.libmkl.MKL_Domain_Set_Num_Threads(ctypes.c_int(self.THREADS), ctypes.c_int(self._MKL_DOMAIN_PARDISO))
-            ps.iparm[33] = self.THREADS if self.CNR else 0  # reproducible bits with this many threads
+            ps.iparm[33] = self.CNR_THREADS if self.CNR else 0  # the bits of this many threads
             ps.set_iparm(1, 1)    # iparm given here, not PARDISO's defaults
             ps.set_iparm(2, 2)    # METIS nested dissection
             ps.set_iparm(10, 8)   # perturb pivots below 1e-8 ||A|| (counted in iparm[13])

@@ -249,10 +249,17 @@ def run_sweep(
 
 
 def _one_thread():
-    """Worker initialiser: one numba thread per worker process (the workers fill the cores)."""
+    """Worker initialiser: one numba thread and one PARDISO thread per worker process (the
+    workers fill the cores).  PARDISO's CNR mode keeps the bits of a two-thread run, so a
+    sweep's states are those of single runs.  With PARDISO on two threads in each of two
+    workers the medium grid of benchmarks/sweep_throughput.py took 45.1 s against 32.7 s with
+    one worker (2026-12-13)."""
     import numba
 
+    from .newton import PardisoSolver
+
     numba.set_num_threads(1)
+    PardisoSolver.THREADS = 1
 
 
 def records(con: sqlite3.Connection, status: str | None = "ok") -> list[dict]:

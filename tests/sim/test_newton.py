@@ -200,6 +200,10 @@ def test_pardiso_gives_the_same_bits_in_every_run():
     x = [_pardiso()(A, b) for _ in range(16)]
     assert np.linalg.norm(A @ x[0] - b) <= 1e-12 * np.linalg.norm(b)
     assert all(np.array_equal(x[0], xi) for xi in x[1:])
+    # one thread running (sweep-accordion's workers) computes the same bits
+    one = _pardiso()
+    one.THREADS = 1
+    assert np.array_equal(one(A, b), x[0])
     # inertia: the unperturbed matrix's eigenvalues are c (l_i + l_j) - 0.05 with c = 1, 3 and
     # l_k = 2 - 2 cos(k pi / (m + 1)); none lies within the diagonal's 1e-3 of zero (Weyl)
     lk = 2.0 - 2.0 * np.cos(np.arange(1, m + 1) * np.pi / (m + 1))
