@@ -64,12 +64,13 @@ def _parser() -> argparse.ArgumentParser:
                    "also stretches along the crease, by (pi - Psi0) t / (2 A S0) with A = 2.8 (+ mountain, "
                    "- valley; 9.35%% at 90 deg), carried by bars of stiffness E t 2 S0 (sim/crease_bars.py)")
     p.add_argument("--linear-solver", choices=["auto", "pardiso", "qdldl", "cholmod"], default="auto",
-                   help="Newton's sparse solver: pardiso (MKL PARDISO's supernodal LDL^T, 4.6-11x faster per "
-                   "factorisation than qdldl on 4k-24k DOFs; installed with creaselab on x86-64), qdldl "
+                   help="Newton's sparse solver: pardiso (MKL PARDISO's supernodal LDL^T, 3.0-6.6x faster per "
+                   "factorisation than qdldl on 4k-34k DOFs; installed with creaselab on x86-64), qdldl "
                    "(simplicial LDL^T, BSD, every platform) or cholmod (supernodal Cholesky; needs cvxopt, "
-                   "which is GPL-3: pip install cvxopt); auto (the default): pardiso where it imports, else "
-                   "qdldl. Results agree to rounding, which can change the equilibrium reached where the "
-                   "sheet has several; the JSON's params.linear_solver names the one that ran")
+                   "which is GPL-3: pip install cvxopt); auto (the default): pardiso where it imports and the "
+                   "model has at least 500 free DOFs, else qdldl. Results agree to rounding, which can change "
+                   "the equilibrium reached where the sheet has several; the JSON's params.linear_solver "
+                   "names the one that ran")
     return p
 
 

@@ -172,8 +172,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         Newton's sparse solver (:data:`sim.newton.LINEAR_SOLVERS`): MKL PARDISO's supernodal
         LDL^T ('auto' where pypardiso imports, x86-64, from 500 free DOFs up), QDLDL's
         simplicial LDL^T ('auto' elsewhere and on smaller models; BSD) or CHOLMOD's
-        supernodal Cholesky (needs cvxopt, GPL-3).  Per
-        factorisation PARDISO is 4.6x faster than QDLDL at 4k DOFs and 7-11x at 24k
+        supernodal Cholesky (needs cvxopt, GPL-3).  Per factorisation PARDISO is 3.0x faster
+        than QDLDL at 4k DOFs, 5.4x at 24k and 6.6x at 34k
         (benchmarks/results/sim_linear_solvers.md).  Which one ran is
         ``SimResult.linear_solver``.
     """
@@ -357,8 +357,9 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
     of two mirror-image states in three fresh processes).  ``new_solver`` (a class of
     :data:`sim.newton.LINEAR_SOLVERS`) factors the shifted Hessian once for the Lanczos
     iterations (``factorized``); None: ARPACK's own SuperLU.  Measured 2026-12-13 on the
-    N=13 l=60 w=14.3 half model at the flat sheet: 3965 DOFs 0.32 s with SuperLU, 24281 DOFs
-    (holes, r/3) 3.58 s.
+    N=13 l=60 w=14.3 half model at the flat sheet (SuperLU / QDLDL / PARDISO): 3965 DOFs
+    0.36 / 0.09 / 0.13 s, 24281 DOFs (holes, r/3) 4.21 / 2.07 / 1.00 s, the same eigenvalue
+    to 7 digits and the mode to 1e-10.
     """
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
