@@ -193,16 +193,6 @@ class LDLSolver:
             A = sp.csr_matrix(H)
         return superlu_solve(A, b)
 
-    def factorized(self, H: sp.spmatrix) -> Callable:
-        """``solve(b)`` for H factored once (QDLDL; SuperLU when a pivot vanishes): many
-        right-hand sides, as a shift-invert eigensolver needs.  Use a solver of its own: a
-        later call of this one refactors in place."""
-        try:
-            self._factor(H)
-        except (RuntimeError, ValueError):
-            return spla.splu(sp.csc_matrix(H)).solve
-        return self._solver.solve
-
     def negative_pivots(self, H: sp.spmatrix) -> int:
         """Number of negative pivots of H's LDL^T factorisation: its count of negative
         eigenvalues (Sylvester's law of inertia); -1 when it cannot be factored without pivots."""
@@ -357,17 +347,18 @@ class PardisoSolver(LDLSolver):
         return super().__call__(A, b)
 
     def factorized(self, H: sp.spmatrix) -> Callable:
-        """``solve(b)`` for H factored once by PARDISO (phase 33 per call; QDLDL's when a
-        pivot was perturbed or PARDISO failed)."""
+        """``solve(b)`` for H factored once by PARDISO (phase 33 per call; SuperLU's when a
+        pivot was perturbed or PARDISO failed): many right-hand sides, as a shift-invert
+        eigensolver needs.  Use a solver of its own: a later call of this one refactors."""
         from pypardiso.pardiso_wrapper import PyPardisoError
 
         try:
             _, U = self._pfactor(H, np.zeros(H.shape[0]))
         except PyPardisoError:
             self._pkey = None
-            return super().factorized(H)
-        if self._ps.iparm[13] != 0:
-            return super().factorized(H)
+            U = None
+        if U is None or self._ps.iparm[13] != 0:
+            return spla.splu(sp.csc_matrix(H)).solve
         return lambda b: self._pardiso(33, U, np.asarray(b, float))
 
     def negative_pivots(self, H: sp.spmatrix) -> int:

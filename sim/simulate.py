@@ -355,11 +355,14 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
     ARPACK's own random start made the saddle escape, and so the state reached, differ
     between runs (measured 2026-12-12: N=7 l=15 w=10 at h = w/1.5 ended as one or the other
     of two mirror-image states in three fresh processes).  ``new_solver`` (a class of
-    :data:`sim.newton.LINEAR_SOLVERS`) factors the shifted Hessian once for the Lanczos
-    iterations (``factorized``); None: ARPACK's own SuperLU.  Measured 2026-12-13 on the
-    N=13 l=60 w=14.3 half model at the flat sheet (SuperLU / QDLDL / PARDISO): 3965 DOFs
-    0.36 / 0.09 / 0.13 s, 24281 DOFs (holes, r/3) 4.21 / 2.07 / 1.00 s, the same eigenvalue
-    to 7 digits and the mode to 1e-10.
+    :data:`sim.newton.LINEAR_SOLVERS`) with a ``factorized`` method (PARDISO's) factors the
+    shifted Hessian once for the Lanczos iterations; otherwise (None, QDLDL, CHOLMOD) ARPACK
+    factors it with SuperLU, as before 2026-12-13, so that QDLDL's runs - the generated
+    ground-truth states (compare.simulation.truth_state) - keep their bits: with QDLDL's
+    factorisation here the N=9 l=100 w=14.3 state of tests/scan changed.  Measured
+    2026-12-13 on the N=13 l=60 w=14.3 half model at the flat sheet (SuperLU / QDLDL /
+    PARDISO): 3965 DOFs 0.36 / 0.09 / 0.13 s, 24281 DOFs (holes, r/3) 4.21 / 2.07 / 1.00 s,
+    the same eigenvalue to 7 digits and the mode to 1e-10.
     """
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
@@ -369,7 +372,7 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
     sigma = -1e-8 * scale
     v0 = np.random.default_rng(0).uniform(-1.0, 1.0, H.shape[0])
     opinv = None
-    if new_solver is not None:
+    if new_solver is not None and hasattr(new_solver, "factorized"):
         solve = new_solver().factorized((H - sigma * sp.identity(H.shape[0], format="csr")).tocsr())
         opinv = spla.LinearOperator(H.shape, matvec=lambda b: solve(np.ravel(b)), dtype=float)
     try:

@@ -127,11 +127,15 @@ def test_saddle_is_detected_and_left():
     spla.eigsh(evaluate(model, x, 0, 0).hess, k=2, sigma=0.0)
     assert np.array_equal(lowest_mode(model, x, (0.0, 0.0))[1], v)
     assert v[np.argmax(np.abs(v))] > 0
-    # the shifted Hessian factored once by Newton's own solvers: the same eigenpair
-    from sim.newton import LINEAR_SOLVERS, _pardiso_available
+    # the shifted Hessian factored once by PARDISO: the same eigenpair; with QDLDL the
+    # Lanczos keeps ARPACK's SuperLU, bit for bit (QDLDL's states are generated truth)
+    from sim.newton import LDLSolver, _pardiso_available
 
-    for name in ("qdldl", "pardiso") if _pardiso_available() else ("qdldl",):
-        lam_s, v_s = lowest_mode(model, x, (0.0, 0.0), LINEAR_SOLVERS[name])
+    assert np.array_equal(lowest_mode(model, x, (0.0, 0.0), LDLSolver)[1], v)
+    if _pardiso_available():
+        from sim.newton import PardisoSolver
+
+        lam_s, v_s = lowest_mode(model, x, (0.0, 0.0), PardisoSolver)
         assert lam_s == pytest.approx(lam, rel=1e-8)
         np.testing.assert_allclose(v_s, v, atol=1e-8)
     e_flat = evaluate(model, x, 0, 0, 0).energy
