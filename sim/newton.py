@@ -120,6 +120,16 @@ def _sorted_csr(H: sp.spmatrix) -> tuple[sp.csr_matrix, tuple]:
     return A, (A.shape, A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
 
 
+def _csr_triangle(A: sp.csr_matrix, lower: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lower (or upper) triangle of a CSR matrix with sorted indices, diagonal included, as
+    (mask of A.data, its column indices, its row pointer): its values for new data with the
+    same pattern are ``A.data[mask]``."""
+    rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+    mask = A.indices <= rows if lower else A.indices >= rows
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[mask], minlength=A.shape[0]))])
+    return mask, A.indices[mask], indptr
+
+
 def superlu_solve(H: sp.spmatrix, b: np.ndarray) -> np.ndarray:
     """Solve H x = b with SuperLU: symmetric minimum-degree ordering and diagonal pivots.
 
@@ -165,10 +175,7 @@ class LDLSolver:
         if key != self._key:
             # H is symmetric: the CSR arrays of its lower triangle are the CSC arrays of its
             # upper triangle, which is what QDLDL factors (no transposition per iteration)
-            rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-            mask = A.indices <= rows
-            indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[mask], minlength=A.shape[0]))])
-            self._upper = (mask, A.indices[mask], indptr)
+            self._upper = _csr_triangle(A, lower=True)
             self._solver = self._key = None
         mask, indices, indptr = self._upper
         U = sp.csc_matrix((A.data[mask], indices, indptr), shape=A.shape)
@@ -279,9 +286,8 @@ class PardisoSolver(LDLSolver):
     #: threads PARDISO runs (sweep-accordion's workers set 1: they fill the cores themselves)
     THREADS = 2
     #: CNR mode computes the bits of this many threads whatever THREADS is (measured equal for
-    #: 1 and 2 threads on 4k- and 24k-DOF indefinite Hessians, 2026-12-13)
+    #: 1 and 2 threads on 4k- and 24k-DOF indefinite Hessians, 2026-12-13); 0: free threading
     CNR_THREADS = 2
-    CNR = True
     _MKL_DOMAIN_PARDISO = 4
 
     def __init__(self):
@@ -309,13 +315,11 @@ class PardisoSolver(LDLSolver):
         if key != self._pkey:
             if self._ps is not None:
                 self._ps.free_memory(everything=True)
-            rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-            mask = A.indices >= rows  # upper triangle of the CSR rows, as PARDISO's symmetric types take
-            indptr = np.concatenate([[0], np.cumsum(np.bincount(rows[mask], minlength=A.shape[0]))])
-            self._pupper = (mask, A.indices[mask].astype(np.int32), indptr.astype(np.int32))
+            mask, indices, indptr = _csr_triangle(A, lower=False)  # PARDISO's symmetric types: CSR upper
+            self._pupper = (mask, indices.astype(np.int32), indptr.astype(np.int32))
             ps = self._ps = _new_pardiso(self.MTYPE)
             ps.libmkl.MKL_Domain_Set_Num_Threads(ctypes.c_int(self.THREADS), ctypes.c_int(self._MKL_DOMAIN_PARDISO))
-            ps.iparm[33] = self.CNR_THREADS if self.CNR else 0  # the bits of this many threads
+            ps.iparm[33] = self.CNR_THREADS  # the bits of this many threads
             ps.set_iparm(1, 1)    # iparm given here, not PARDISO's defaults
             ps.set_iparm(2, 2)    # METIS nested dissection
             ps.set_iparm(10, 8)   # perturb pivots below 1e-8 ||A|| (counted in iparm[13])

@@ -188,7 +188,7 @@ def test_pardiso_hands_a_perturbed_pivot_to_ldl_and_counts_negative_eigenvalues(
 
 def test_pardiso_gives_the_same_bits_in_every_run():
     """Two threads in CNR mode: 16 fresh solvers give identical solutions of an indefinite
-    system.  With free threading (PardisoSolver.CNR = False) this matrix's solutions took one
+    system.  With free threading (PardisoSolver.CNR_THREADS = 0) this matrix's solutions took one
     of two bit patterns, both in each of three runs of 16 (2026-12-13)."""
     rng = np.random.default_rng(5)
     m = 60  # a 60 x 60 grid, 2 coupled DOFs per node: 7200 DOFs, 14 negative eigenvalues
