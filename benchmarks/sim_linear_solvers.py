@@ -32,6 +32,15 @@ from sim.simulate import make_model
 OUT = Path(__file__).parent / "results" / "sim_linear_solvers.md"
 
 
+def _ms(t):
+    """A time in s as ms for the table, '-' when not measured."""
+    return "-" if t is None else f"{t * 1e3:.1f}"
+
+
+def _e(r):
+    return "-" if r is None else f"{r:.1e}"
+
+
 def _best(fn, *args, n=3):
     times = []
     for _ in range(n):
@@ -95,24 +104,17 @@ def main():
         res_c = None if xc is None else float(np.linalg.norm(H @ xc - b) / np.linalg.norm(b))
         res_p = None if xp is None else float(np.linalg.norm(H @ xp - b) / np.linalg.norm(b))
         rows.append((label, m.n_dofs, H.nnz, t_p, t_q, t_s, t_c, res_p, res, res_c))
-        print(f"{label}: {m.n_dofs} DOFs, PARDISO " + ("-" if t_p is None else f"{t_p * 1e3:.1f} ms")
-              + f", QDLDL {t_q * 1e3:.1f} ms, SuperLU {t_s * 1e3:.1f} ms, CHOLMOD "
-              + ("-" if t_c is None else f"{t_c * 1e3:.1f} ms"), flush=True)
+        print(f"{label}: {m.n_dofs} DOFs, PARDISO / QDLDL / SuperLU / CHOLMOD {_ms(t_p)} / {_ms(t_q)} / "
+              f"{_ms(t_s)} / {_ms(t_c)} ms", flush=True)
     lines = ["# Sparse direct solvers on the simulator's Hessians", "",
              "`.venv/bin/python benchmarks/sim_linear_solvers.py` (N=13 l=60 w=14.3, half model, Hessian at "
              "the flat sheet at stage (20%, 0%); one factorisation + solve, best of three; this 2-core machine).",
              "", "| mesh | DOFs | nnz(H) | PARDISO (ms) | QDLDL (ms) | SuperLU (ms) | CHOLMOD supernodal (ms) "
              "| relative residual PARDISO / QDLDL / CHOLMOD |", "|---|---|---|---|---|---|---|---|"]
 
-    def ms(t):
-        return "-" if t is None else f"{t * 1e3:.1f}"
-
-    def e(r):
-        return "-" if r is None else f"{r:.1e}"
-
     for label, n, nnz, t_p, t_q, t_s, t_c, res_p, res, res_c in rows:
-        lines.append(f"| {label} | {n} | {nnz} | {ms(t_p)} | {ms(t_q)} | {ms(t_s)} | {ms(t_c)} | "
-                     f"{e(res_p)} / {e(res)} / {e(res_c)} |")
+        lines.append(f"| {label} | {n} | {nnz} | {_ms(t_p)} | {_ms(t_q)} | {_ms(t_s)} | {_ms(t_c)} | "
+                     f"{_e(res_p)} / {_e(res)} / {_e(res_c)} |")
     OUT.write_text("\n".join(lines) + "\n")
     print(f"wrote {OUT}")
 
