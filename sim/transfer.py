@@ -17,12 +17,21 @@ node.  The result is then moved rigidly onto the target model's supports
 (:func:`sim.boundary.rigid_constraints`): they fix the frame at nodes that the two meshes need
 not share (a hole's edge node on the mirror plane, the central-crease node nearest the
 middle).
+
+Interpolated so, a faceted state compresses the target triangles that straddle the source's
+kinked mesh lines (a triangle's nodes land on two facets and it becomes their chord): on the
+paper's N=13 l=60 w=14.3 pattern, medium without holes carried onto the holes mesh, the start
+held 13x the equilibrium's energy, mostly membrane.  :func:`relax_membrane` then takes the
+in-plane strain out by as-rigid-as-possible iterations (each triangle's nearest rotation, then
+one linear least-squares solve for the positions), which leave the bending to Newton.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.optimize import least_squares
+from scipy.sparse.linalg import splu
 from scipy.spatial import Delaunay, cKDTree
 from scipy.spatial.transform import Rotation
 
@@ -30,9 +39,11 @@ from accordion.pattern import Pattern
 
 from .mesh import Mesh
 
-__all__ = ["transfer_state"]
+__all__ = ["transfer_state", "relax_membrane"]
 
 _TOL = 1e-9  # mm: a node on a face's border belongs to both faces
+#: as-rigid-as-possible iterations after the interpolation (transfer_state(relax=))
+RELAX_ITERATIONS = 20
 
 
 def _mirror_complete(x: np.ndarray, mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -68,7 +79,7 @@ def _to_supports(x: np.ndarray, X: np.ndarray, fixed: np.ndarray, used: np.ndarr
 
 
 def transfer_state(x: np.ndarray, source: Mesh, target: Mesh, pattern: Pattern,
-                   fixed: np.ndarray | None = None) -> np.ndarray:
+                   fixed: np.ndarray | None = None, relax: int = RELAX_ITERATIONS) -> np.ndarray:
     """Positions for the nodes of ``target`` interpolated from a state of ``source``.
 
     Parameters
@@ -85,6 +96,8 @@ def transfer_state(x: np.ndarray, source: Mesh, target: Mesh, pattern: Pattern,
         The target model's fixed DOFs (3 node + component, :func:`sim.boundary.rigid_constraints`):
         the state is moved rigidly onto them and they are set to their rest values.  Grid
         nodes inside holes keep their rest positions.
+    relax : int
+        Iterations of :func:`relax_membrane` on the interpolated state (0: none).
 
     Returns
     -------
@@ -112,6 +125,8 @@ def transfer_state(x: np.ndarray, source: Mesh, target: Mesh, pattern: Pattern,
             out[face_t] = _interpolate(Xs[face_s, :2], x[face_s], Xt[face_t, :2])
     if fixed is not None and len(fixed):
         out = _to_supports(out, Xt, fixed, used_t)
+    if relax:
+        out = relax_membrane(out, target, fixed, relax)[0]
     return out
 
 
@@ -130,6 +145,81 @@ def _interpolate(P: np.ndarray, values: np.ndarray, Q: np.ndarray) -> np.ndarray
     b = np.einsum("qij,qj->qi", T[:, :2], Q - T[:, 2])
     bary = np.column_stack([b, 1.0 - b.sum(axis=1)])
     return np.einsum("qi,qij->qj", bary, values[tri.simplices[s]])
+
+
+def relax_membrane(x: np.ndarray, mesh: Mesh, fixed: np.ndarray | None = None,
+                   iterations: int = RELAX_ITERATIONS) -> tuple[np.ndarray, np.ndarray]:
+    """Take in-plane strain out of a state by as-rigid-as-possible (ARAP) iterations.
+
+    Minimises sum_t A_t ||F_t - Q_t||_F^2 over the node positions, F_t the (3, 2) deformation
+    gradient of triangle t from its flat rest shape and Q_t its nearest (3, 2) matrix with
+    orthonormal columns, by the local/global iteration of Sorkine and Alexa, "As-rigid-as-
+    possible surface modeling" (SGP 2007), in the per-triangle form of Liu et al., "A
+    local/global approach to mesh parameterization" (SGP 2008): local, Q_t = U V^T from the SVD
+    of F_t; global, one solve of the (cotangent-weighted) Laplacian system per coordinate,
+    whose matrix is factorised once.  The energy never increases.  Bending is not in it: the
+    dihedral angles move only as far as the strain relief needs, and Newton finishes from
+    there.  An isometric state (every F_t orthonormal, e.g. a fold along mesh lines) is a
+    fixed point.
+
+    Parameters
+    ----------
+    x : (n, 3) float ndarray, mm
+        A state of ``mesh``.
+    mesh : Mesh
+    fixed : (f,) int ndarray, optional
+        Fixed DOFs (3 node + component), kept as they are; None: one node is held (the
+        translation), the rotation follows the triangles'.
+    iterations : int
+
+    Returns
+    -------
+    x : (n, 3) float ndarray, mm
+        Grid nodes inside holes (in no triangle) are returned unchanged.
+    energy : (iterations + 1,) float ndarray, mm^2
+        The ARAP energy before each iteration and after the last.
+    """
+    x = np.array(x, float).reshape(-1, 3)
+    F = mesh.faces
+    X = mesh.vertices[:, :2]
+    n, m = len(X), len(F)
+    Dm = np.stack([X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]]], axis=2)  # (m, 2, 2) edge columns
+    Dinv = np.linalg.inv(Dm)
+    area = 0.5 * np.abs(np.linalg.det(Dm))
+    grad = np.empty((m, 3, 2))  # F_t[c, a] = sum_k x[F[t, k], c] grad[t, k, a]
+    grad[:, 1], grad[:, 2] = Dinv[:, 0], Dinv[:, 1]
+    grad[:, 0] = -Dinv[:, 0] - Dinv[:, 1]
+    rows = np.broadcast_to(2 * np.arange(m)[:, None, None] + np.arange(2), (m, 3, 2))
+    cols = np.broadcast_to(F[:, :, None], (m, 3, 2))
+    G = sp.csr_matrix((grad.ravel(), (rows.ravel(), cols.ravel())), shape=(2 * m, n))
+    wts = np.repeat(area, 2)
+    L = (G.T @ sp.diags(wts) @ G).tocsc()
+    used = np.zeros(n, bool)
+    used[F.ravel()] = True
+    if fixed is None or not len(fixed):
+        fixed = 3 * int(np.flatnonzero(used)[0]) + np.arange(3)
+    fixed = np.asarray(fixed, int)
+    systems = []
+    for c in range(3):
+        held = fixed[fixed % 3 == c] // 3
+        free = np.setdiff1d(np.flatnonzero(used), held)
+        systems.append((free, held, splu(L[free][:, free].tocsc())))
+
+    def rotations(x):
+        Ft = np.einsum("tkc,tka->tca", x[F], grad)
+        U, _, Vt = np.linalg.svd(Ft, full_matrices=False)  # the nearest Q: the polar factor U V^T
+        Q = U @ Vt
+        return float(np.sum(area * np.sum((Ft - Q) ** 2, axis=(1, 2)))), Q
+
+    history = []
+    for _ in range(iterations):
+        e, Q = rotations(x)
+        history.append(e)
+        for c, (free, held, lu) in enumerate(systems):
+            rhs = G.T @ (wts * Q[:, c, :].ravel()) - L[:, held] @ x[held, c]
+            x[free, c] = lu.solve(rhs[free])
+    history.append(rotations(x)[0])
+    return x, np.asarray(history)
 
 
 def _in_box(X: np.ndarray, xa: float, xb: float, ya: float, yb: float) -> np.ndarray:

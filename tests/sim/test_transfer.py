@@ -84,8 +84,9 @@ def sequenced():
 
 
 def test_a_sequenced_start_reaches_the_protocols_equilibrium(sequenced):
-    # measured 2026-12-13: R = 65.6736 mm both, energies 63.485251 N mm both, 6 Newton
-    # iterations from the r/3 equilibrium against 152 for the protocol from flat
+    # measured 2026-12-13: R = 65.6736 mm both, energies 63.485251 N mm both, 13 Newton
+    # iterations from the r/3 equilibrium (6 before the start's in-plane relaxation) against
+    # 152 for the protocol from flat
     _, coarse, seq, proto = sequenced
     assert seq.success and proto.success
     assert seq.start == {"n_dofs": coarse.model.n_dofs, "h_min_mm": coarse.mesh.h_min, "fallback": False}
@@ -113,7 +114,8 @@ def test_a_start_must_be_a_folded_equilibrium_of_the_same_pattern(sequenced):
 def test_a_holes_mesh_started_from_the_mesh_without_holes_reaches_the_protocols_equilibrium(sequenced):
     """The first level of --holes --resolution auto starts from medium without holes (the
     holes' rim nodes extrapolated from the faces).  Measured 2026-12-13: R = 63.631751 mm both
-    at r/3, energies 71.398692 N mm both, 15 Newton iterations against 142 from flat."""
+    at r/3, energies 71.398692 N mm both, 9 Newton iterations (15 before the start's in-plane
+    relaxation) against 142 from flat."""
     p, coarse, _, _ = sequenced
     plain = simulate(p, "medium", half=True, mirror_check=False)
     r = p.hole_radius
@@ -123,3 +125,71 @@ def test_a_holes_mesh_started_from_the_mesh_without_holes_reaches_the_protocols_
     assert measure_R(res)[0].R == pytest.approx(measure_R(coarse)[0].R, rel=1e-5)
     assert res.energy["total"] == pytest.approx(coarse.energy["total"], rel=1e-7)
     assert res.newton_iterations < coarse.newton_iterations / 5
+
+
+def _edge_lengths(mesh, x):
+    e = np.vstack([mesh.faces[:, [0, 1]], mesh.faces[:, [1, 2]], mesh.faces[:, [2, 0]]])
+    return np.linalg.norm(x[e[:, 1]] - x[e[:, 0]], axis=1)
+
+
+def test_relax_membrane_keeps_an_isometric_state():
+    # a fold along the central crease (a mesh line) is an isometry: every triangle's
+    # deformation gradient is orthonormal, so the ARAP energy is 0 and the state a fixed point
+    from sim.transfer import relax_membrane
+
+    mesh = accordion_mesh(P, sizes=(P.hole_radius / 3, P.w / 4), half=True, holes=True)
+    fixed = rigid_constraints(mesh, P.l)
+    x = _folded(mesh.vertices)
+    out, energy = relax_membrane(x, mesh, fixed, 5)
+    assert energy.max() < 1e-20
+    assert np.max(np.abs(out - x)) < 1e-9
+
+
+def test_relax_membrane_restores_the_rest_lengths_of_a_shrunk_sheet():
+    # the sheet shrunk by 10% and turned: its ARAP minimum is the rest shape turned (energy 0),
+    # which one global solve reaches (every triangle's nearest rotation is then the same)
+    from scipy.spatial.transform import Rotation
+
+    from sim.transfer import relax_membrane
+
+    mesh = accordion_mesh(P, h_mm=2.5, half=False)
+    x = Rotation.from_rotvec([0.3, -0.2, 0.5]).apply(0.9 * mesh.vertices)
+    out, energy = relax_membrane(x, mesh, None, 2)
+    assert energy[0] == pytest.approx(0.01 * 2 * 2 * P.l * (P.N + 1) * P.w, rel=1e-9)  # (1 - 0.9)^2 per column
+    assert energy[-1] < 1e-20
+    assert np.allclose(_edge_lengths(mesh, out), _edge_lengths(mesh, mesh.vertices), rtol=1e-9)
+
+
+def test_relax_membrane_lowers_the_strain_monotonically_and_keeps_the_supports():
+    # a fold with every node displaced at random by 0.05 mm (rms, about 2% of the 2.5 mm
+    # edges): the iteration's energy never rises (each half-step minimises it over one set of
+    # unknowns), the fixed DOFs stay, and the strain left is a small fraction of the start's
+    # (measured: 4.0 -> 0.024 mm^2 in 30 iterations)
+    from sim.transfer import relax_membrane
+
+    mesh = accordion_mesh(P, h_mm=2.5, half=True)
+    fixed = rigid_constraints(mesh, P.l)
+    x = _folded(mesh.vertices) + np.random.default_rng(0).normal(0.0, 0.05, mesh.vertices.shape)
+    out, energy = relax_membrane(x, mesh, fixed, 30)
+    assert np.all(np.diff(energy) <= 1e-12 * energy[0])
+    assert energy[-1] < 0.02 * energy[0]
+    assert np.array_equal(out.ravel()[fixed], x.ravel()[fixed])
+
+
+
+def test_the_carried_start_is_relaxed_in_plane(sequenced):
+    # medium without holes carried onto the r/3 holes mesh: the interpolation compresses the
+    # triangles that straddle the source's kinked lines; the relaxation takes most of that
+    # membrane energy out (measured 2026-12-13: 12.9 -> 3.4 N mm on the half model, the
+    # equilibrium's 3.8) and leaves bending and creases nearly as they were
+    from sim.assembly import evaluate
+    from sim.simulate import make_model
+
+    p = sequenced[0]
+    plain = simulate(p, "medium", half=True, mirror_check=False)
+    model = make_model(p, "medium", None, True, None, True, 0.0, (p.hole_radius / 3, p.w / 3))
+    raw = evaluate(model, transfer_state(plain.x, plain.mesh, model.mesh, p, model.fixed, relax=0), order=0)
+    relaxed = evaluate(model, transfer_state(plain.x, plain.mesh, model.mesh, p, model.fixed), order=0)
+    assert relaxed.by_kind["membrane"] < 0.4 * raw.by_kind["membrane"]
+    assert relaxed.energy < raw.energy
+    assert relaxed.by_kind["bending"] == pytest.approx(raw.by_kind["bending"], rel=0.1)
