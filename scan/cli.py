@@ -69,6 +69,11 @@ MIN_END_FACE_TRACED = 0.5
 #: With the pattern known, a refusal suggests a smaller support when it exceeds this
 #: fraction of w.
 SUPPORT_HINT_FRACTION = 0.6
+#: ... and before refusing, traces the crease again on APSS maps of these supports (fractions
+#: of w, in turn; the reported curvature map keeps the requested support).  Measured on
+#: simulated N=13 l=40 w=8 scans (support 6.4 mm = 0.81 w at filter scale 10, 8 of 10 refused
+#: there): 10 of 10 analysed at filter scales 7, 6 and 5 (0.56, 0.48, 0.40 w), R within 0.5%.
+RETRY_SUPPORT_FRACTIONS = (0.55, 0.45)
 #: The central crease shows a transverse fold at this fraction of its N junctions at least.
 MIN_JUNCTION_FRACTION = 0.5
 
@@ -174,6 +179,42 @@ def _support_hint(support_mm, args) -> str:
     return (f"the APSS support ({support_mm:.2g} mm) is {support_mm / args.w_mm:.2g} of w = {args.w_mm:g} mm, so "
             f"the faces are smoothed into the crease: try {scale} {now * 0.5 * args.w_mm / support_mm:.2g} "
             "(half of w); ")
+
+
+def _trace_at_smaller_supports(scan, args, L, validate, first, support_mm, warnings):
+    """The crease traced on APSS maps of RETRY_SUPPORT_FRACTIONS of w, when the requested
+    support (most of a face width) found none; returns (trace, hint for a refusal, the support
+    it was traced at, mm)."""
+    from .apss import apss_curvature
+    from .crease import extract_crease
+    from .trust import trusted_mask
+
+    tried = []
+    for frac in RETRY_SUPPORT_FRACTIONS:
+        support = frac * args.w_mm
+        log.info("no crease at the APSS support %.3g mm (%.2g w): tracing at %.3g mm", support_mm,
+                 support_mm / args.w_mm, support)
+        tried.append(f"{support:.2g}")
+        try:
+            curv = apss_curvature(scan.vertices, scan.normals, support=support,
+                                  eval_spacing=None if args.every_vertex else args.eval_spacing)
+        except ValueError as exc:  # e.g. too few points in so small a support
+            log.info("  APSS at %.3g mm: %s", support, exc)
+            continue
+        tmap = curv.tracing if curv.tracing is not None else curv
+        trusted = trusted_mask(scan.vertices, scan.faces if len(args.mesh) == 1 else None, tmap)
+        crease = extract_crease(scan.vertices, tmap.mean, tmap.normal, tmap.support, trusted=trusted,
+                                expected_length=L, validate=validate)
+        if crease:
+            warnings.append(f"the crease was traced on an APSS map of support {support:.3g} mm ({frac:g} w): at "
+                            f"the requested {support_mm:.3g} mm ({support_mm / args.w_mm:.2g} w) the faces are "
+                            "smoothed into the crease and no ridge was found; the curvature map reported is the "
+                            "requested one")
+            return crease, "", support
+    if not tried:
+        return first, _support_hint(support_mm, args), None
+    return first, (f"the APSS support ({support_mm:.2g} mm) is {support_mm / args.w_mm:.2g} of w = {args.w_mm:g} "
+                   f"mm, and tracing again at {' and '.join(tried)} mm found no crease either; "), None
 
 
 def _check_junctions(ev, N):
@@ -315,9 +356,14 @@ def _handler(args, out) -> dict:
 
         crease = extract_crease(scan.vertices, tmap.mean, tmap.normal, tmap.support, trusted=trusted,
                                 expected_length=L, validate=is_central if L is not None else None)
+        result["crease_support_mm"] = support_mm
+        hint = _support_hint(support_mm, args)
+        if not crease and hint:
+            crease, hint, used = _trace_at_smaller_supports(scan, args, L, is_central, crease, support_mm, warnings)
+            if crease:
+                result["crease_support_mm"] = used
         if not crease:
-            raise AnalysisError(f"no trustworthy central crease: {crease.message}; "
-                                f"{_support_hint(support_mm, args)}"
+            raise AnalysisError(f"no trustworthy central crease: {crease.message}; {hint}"
                                 "use --curvature-only for surfaces that are not accordions")
         warnings.extend(crease.warnings)
         # the paper's R is the best-fit arc to the crease *curve*: every mm of it weighs the

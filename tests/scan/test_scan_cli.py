@@ -63,6 +63,11 @@ def test_sphere_has_no_crease_unless_curvature_only(tmp_path, capsys):
     errors = [line for line in err.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "--curvature-only" in errors[0]
     assert json.loads(stdout)["exit_code"] == 3
+    # with faces "4 mm wide" the support (~10 mm) is most of a face: the crease is traced
+    # again at smaller supports before the refusal, which says so
+    code, stdout, err = _run([str(p), "--json", "--N", "13", "--w-mm", "4"], capsys)
+    assert code == 3
+    assert "tracing again at 2.2 and 1.8 mm found no crease either" in json.loads(stdout)["error"]
     code, stdout, err = _run([str(p), "--json", "--curvature-only", "--filter-scale", "5"], capsys)
     assert code == 0, err
     d = json.loads(stdout)

@@ -242,3 +242,39 @@ def test_faces_that_bend_away_from_the_crease_do_not_bias_R(bent_face_state, tmp
     d = cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0]
     assert np.median(d) < 0.12
     assert d.max() < 0.6
+
+
+@pytest.fixture(scope="module")
+def narrow_state():
+    # faces 8 mm wide: at the default filter scale 10 the APSS support (6.4 mm at 0.6 mm
+    # spacing) is 0.81 w and the faces are smoothed into the crease
+    sim = truth_state(Pattern.from_mm_deg(13, 40.0, 8.0, psi0_deg=100.0), "medium", h_mm=8.0 / 1.5)
+    assert sim is not None
+    return sim
+
+
+@pytest.mark.parametrize("seed", [1, 5])
+def test_narrow_faces_are_traced_at_a_smaller_support(narrow_state, tmp_path, capsys, monkeypatch, seed):
+    """Measured 2026-12-13 (benchmarks/results/scan_crease.md): 8-9 of 10 such scans were
+    refused ("no sharp ridge") at the default filter scale; traced again at 0.55 w they are
+    all analysed, R within 0.5%.  The curvature map keeps the requested support; the JSON
+    says which support traced the crease.  Without the retry the same scan is refused."""
+    import scan.cli as cli
+
+    s = narrow_state
+    A = scan_of_state(s.vertices, s.faces, s.rest_vertices, s.crease, 13, 8.0, 40.0,
+                      spacing=0.6, noise=0.1, rng=np.random.default_rng(seed))
+    path = tmp_path / "narrow.ply"
+    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
+    argv = [str(path), "--N", "13", "--w-mm", "8", "--l-mm", "40", "--json", "--quiet"]
+    code = main(argv)
+    d = json.loads(capsys.readouterr().out)
+    assert code == 0, d.get("error")
+    assert d["crease_support_mm"] == pytest.approx(cli.RETRY_SUPPORT_FRACTIONS[0] * 8.0)
+    assert d["curvature"]["filter_scale"] == 10.0 and d["curvature"]["support_mm"] > 0.75 * 8.0
+    assert any("traced on an APSS map of support 4.4 mm" in w for w in d["warnings"])
+    assert d["R_mm"] == pytest.approx(A.R, rel=0.02)
+    monkeypatch.setattr(cli, "RETRY_SUPPORT_FRACTIONS", ())
+    assert main(argv) == 3
+    err = json.loads(capsys.readouterr().out)["error"]
+    assert "try --filter-scale 6.2" in err
