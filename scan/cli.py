@@ -181,13 +181,25 @@ def _support_hint(support_mm, args) -> str:
             "(half of w); ")
 
 
+def _tracing_map(scan, args, curv):
+    """The APSS map the crease tracer and the trust mask read, and its trusted vertices.
+
+    They read the map as measured when they were tuned (voxel representatives, interpolated
+    elsewhere: scan.apss.Curvature.tracing); the refined map is the one reported and written.
+    Fused scans: each part's open edges lie inside the other parts' surface, so mesh
+    boundaries say nothing there; the point-cloud (centroid offset) criterion is used."""
+    from .trust import trusted_mask
+
+    tmap = curv.tracing if curv.tracing is not None else curv
+    return tmap, trusted_mask(scan.vertices, scan.faces if len(args.mesh) == 1 else None, tmap)
+
+
 def _trace_at_smaller_supports(scan, args, L, validate, first, support_mm, warnings):
     """The crease traced on APSS maps of RETRY_SUPPORT_FRACTIONS of w, when the requested
     support (most of a face width) found none; returns (trace, hint for a refusal, the support
     it was traced at, mm)."""
     from .apss import apss_curvature
     from .crease import extract_crease
-    from .trust import trusted_mask
 
     tried = []
     for frac in RETRY_SUPPORT_FRACTIONS:
@@ -201,8 +213,7 @@ def _trace_at_smaller_supports(scan, args, L, validate, first, support_mm, warni
         except ValueError as exc:  # e.g. too few points in so small a support
             log.info("  APSS at %.3g mm: %s", support, exc)
             continue
-        tmap = curv.tracing if curv.tracing is not None else curv
-        trusted = trusted_mask(scan.vertices, scan.faces if len(args.mesh) == 1 else None, tmap)
+        tmap, trusted = _tracing_map(scan, args, curv)
         crease = extract_crease(scan.vertices, tmap.mean, tmap.normal, tmap.support, trusted=trusted,
                                 expected_length=L, validate=validate)
         if crease:
@@ -230,7 +241,7 @@ def _check_junctions(ev, N):
 def _handler(args, out) -> dict:
     from .apss import apss_curvature
     from .io import ScanFormatError, clean_scan, load_scan, to_input_order, wound_inward
-    from .trust import max_trusted_support, trusted_mask
+    from .trust import max_trusted_support
 
     if args.w_mm is not None and args.N is None:
         raise InputError("--w-mm needs --N (Eq. 1 divides by (N+1) w)")
@@ -279,13 +290,7 @@ def _handler(args, out) -> dict:
                               eval_spacing=None if args.every_vertex else args.eval_spacing)
     except ValueError as exc:
         raise InputError(f"cannot compute the curvature: {exc}") from None
-    # fused scans: each part's open edges lie inside the other parts' surface, so mesh
-    # boundaries say nothing there; use the point-cloud (centroid offset) criterion
-    # the crease tracer and the trust mask read the map as measured when they were tuned
-    # (voxel representatives, interpolated elsewhere: scan.apss.Curvature.tracing); the
-    # refined map is the one reported and written
-    tmap = curv.tracing if curv.tracing is not None else curv
-    trusted = trusted_mask(scan.vertices, scan.faces if len(args.mesh) == 1 else None, tmap)
+    tmap, trusted = _tracing_map(scan, args, curv)
     n_valid = int(np.isfinite(curv.mean).sum())
     if n_valid == 0:
         raise AnalysisError("the APSS fit failed everywhere; try a larger --filter-scale")
