@@ -37,6 +37,7 @@ from scipy.spatial.transform import Rotation
 
 from accordion.pattern import Pattern
 
+from .membrane import rest_shape
 from .mesh import Mesh
 
 __all__ = ["transfer_state", "relax_membrane"]
@@ -181,21 +182,14 @@ def relax_membrane(x: np.ndarray, mesh: Mesh, fixed: np.ndarray | None = None,
     """
     x = np.array(x, float).reshape(-1, 3)
     F = mesh.faces
-    X = mesh.vertices[:, :2]
-    n, m = len(X), len(F)
-    Dm = np.stack([X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]]], axis=2)  # (m, 2, 2) edge columns
-    Dinv = np.linalg.inv(Dm)
-    area = 0.5 * np.abs(np.linalg.det(Dm))
-    grad = np.empty((m, 3, 2))  # F_t[c, a] = sum_k x[F[t, k], c] grad[t, k, a]
-    grad[:, 1], grad[:, 2] = Dinv[:, 0], Dinv[:, 1]
-    grad[:, 0] = -Dinv[:, 0] - Dinv[:, 1]
+    n, m = mesh.n_vertices, len(F)
+    grad, area = rest_shape(mesh.vertices, F)  # F_t[c, a] = sum_k x[F[t, k], c] grad[t, k, a]
     rows = np.broadcast_to(2 * np.arange(m)[:, None, None] + np.arange(2), (m, 3, 2))
     cols = np.broadcast_to(F[:, :, None], (m, 3, 2))
     G = sp.csr_matrix((grad.ravel(), (rows.ravel(), cols.ravel())), shape=(2 * m, n))
     wts = np.repeat(area, 2)
     L = (G.T @ sp.diags(wts) @ G).tocsc()
-    used = np.zeros(n, bool)
-    used[F.ravel()] = True
+    used = mesh.in_faces
     if fixed is None or not len(fixed):
         fixed = 3 * int(np.flatnonzero(used)[0]) + np.arange(3)
     fixed = np.asarray(fixed, int)
