@@ -1,12 +1,17 @@
-"""The paper's trends measured on converged meshes: holes at the vertices, elements at the
+"""The paper's trends measured on refined meshes: holes at the vertices, elements at the
 creases a fraction of the hole radius (tests/sim/test_convergence.py, sim_convergence.py).
 
-    .venv/bin/python benchmarks/sim_converged.py thickness   # N=3 l=12 w=10, t = 0.05 .. 0.3 mm
-    .venv/bin/python benchmarks/sim_converged.py scaling     # t = 0.3 mm, N=5, l x w grid
+    .venv/bin/python benchmarks/sim_converged.py thickness        # N=3 l=12 w=10, t = 0.05 .. 0.3 mm
+    .venv/bin/python benchmarks/sim_converged.py thickness_faces  # the same with h_max = w/24, w/36
+    .venv/bin/python benchmarks/sim_converged.py scaling          # t = 0.3 mm, N=5, l x w grid
+
+"thickness" and "scaling" keep the faces' largest element at w/3, which (measured 2026-12-14,
+sim_convergence.py --faces) leaves R 11-12% high on N=3 l=12 w=10: they are converged in the
+creases' element size only.  "thickness_faces" refines the faces too.
 
 Each run is one row of benchmarks/results/sim_converged_<part>.csv, written as it finishes;
 a rerun skips the rows already there (delete the file to start again).  Strict half model
-(no mirror check), 20% protocol, h_max = w/3, h_min = sqrt(2) S0 / DIV.
+(no mirror check), 20% protocol, h_max = w / H_MAX_DIV, h_min = sqrt(2) S0 / DIV.
 """
 
 from __future__ import annotations
@@ -24,19 +29,19 @@ from sim.cli import summarize
 from sim.simulate import simulate
 
 OUT = Path(__file__).parent / "results"
-KEYS = ["N", "l_mm", "w_mm", "t_mm", "h_min_div", "h_min_mm", "n_dofs", "converged", "R_mm",
+KEYS = ["N", "l_mm", "w_mm", "t_mm", "h_min_div", "h_max_div", "h_min_mm", "n_dofs", "converged", "R_mm",
         "psi_edge_dev2_deg2", "newton_iterations", "wall_s", "regime", "edge_out_of_plane", "twist_contrast"]
 
 
-def run(N: int, l: float, w: float, t: float, div: float) -> dict:
+def run(N: int, l: float, w: float, t: float, div: float, h_max_div: float = 3.0) -> dict:
     p = Pattern(N=N, l=l, w=w, t=t)
     h_min = p.hole_radius / div
     t0 = time.perf_counter()
-    res = simulate(p, half=True, holes=True, sizes=(h_min, w / 3.0), mirror_check=False, timeout=1800)
+    res = simulate(p, half=True, holes=True, sizes=(h_min, w / h_max_div), mirror_check=False, timeout=1800)
     wall = round(time.perf_counter() - t0, 1)
     s = summarize(res, "sizes") if res.success else {}
     reg = s.get("regime_evidence", {})
-    return {"N": N, "l_mm": l, "w_mm": w, "t_mm": t, "h_min_div": div, "h_min_mm": h_min,
+    return {"N": N, "l_mm": l, "w_mm": w, "t_mm": t, "h_min_div": div, "h_max_div": h_max_div, "h_min_mm": h_min,
             "n_dofs": res.model.n_dofs, "converged": bool(res.success), "R_mm": s.get("R_mm"),
             "psi_edge_dev2_deg2": s.get("psi_edge_dev2_deg2"), "newton_iterations": res.newton_iterations,
             "wall_s": wall, "regime": reg.get("regime"), "edge_out_of_plane": reg.get("edge_out_of_plane"),
@@ -45,6 +50,7 @@ def run(N: int, l: float, w: float, t: float, div: float) -> dict:
 
 PARTS = {
     "thickness": [(3, 12.0, 10.0, t, 6.0) for t in (0.3, 0.2, 0.1, 0.05)],
+    "thickness_faces": [(3, 12.0, 10.0, t, 6.0, d) for t in (0.3, 0.2, 0.1, 0.05) for d in (24.0, 36.0)],
     "scaling": [(5, l, 10.0, 0.3, 4.5) for l in (15.0, 30.0, 60.0)] + [(5, l, 20.0, 0.3, 4.5) for l in (15.0, 30.0)],
 }
 
@@ -57,7 +63,8 @@ def _done(path: Path) -> list[dict]:
 
 
 def _key(row) -> tuple:
-    return tuple(float(row[k]) for k in ("N", "l_mm", "w_mm", "t_mm", "h_min_div"))
+    return tuple(float(row.get(k) or 3.0) if k == "h_max_div" else float(row[k])
+                 for k in ("N", "l_mm", "w_mm", "t_mm", "h_min_div", "h_max_div"))
 
 
 def main():
@@ -69,9 +76,10 @@ def main():
     rows = _done(path)
     have = {_key(r) for r in rows}
     for case in PARTS[args.part]:
-        if tuple(float(c) for c in case) in have:
+        if tuple(float(c) for c in (case + (3.0,))[:6]) in have:
             continue
-        print(f"running N={case[0]} l={case[1]} w={case[2]} t={case[3]} h_min=r/{case[4]}", file=sys.stderr, flush=True)
+        print(f"running N={case[0]} l={case[1]} w={case[2]} t={case[3]} h_min=r/{case[4]}"
+              + (f" h_max=w/{case[5]}" if len(case) > 5 else ""), file=sys.stderr, flush=True)
         row = run(*case)
         print(row, flush=True)
         rows.append(row)

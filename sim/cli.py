@@ -98,6 +98,18 @@ AUTO_RTOL = 0.01
 #: r/3, r/4.5, r/6, r/9: R = 63.63, 64.16, 65.67, 65.70 mm (benchmarks/results/
 #: sim_convergence_t0.3.csv; steps of 1.5 are too small to see the jump at r/6).
 AUTO_HOLE_LEVELS = (3.0, 6.0, 12.0)
+#: with --holes, after the creases: the faces' largest element w/3 -> w/d at the creases' element
+#: size reached, each level started from the one before.  Refining only h_min misses
+#: where R moves most: on N=3 l=12 w=10 (holes, growth 0.3) R falls from h_max = w/3 to w/12,
+#: w/24, w/36 by 6.1, 11.3, 10.8% at t = 0.3 (h_min = r/6; 0.6% between the last two) and by
+#: 4.5, 9.0, 12.2% at t = 0.1 (h_min = r/3; still 3.5% between the last two): the faces'
+#: ridges want elements of a few tenths of a mm (2026-12-14, benchmarks/sim_convergence.py
+#: --faces; the "halving h_max moves R by 0.4%" measured before halved a size the grading
+#: never reached).
+AUTO_FACE_DIVS = (12.0, 24.0, 36.0)
+#: a face level of more free DOFs is not run (the refinement ends there, with a warning): the
+#: paper's N=13 l=60 w=14.3 half model at r/3 has 24k DOFs, 53k at h_max = w/12, 130k at w/24
+AUTO_FACE_MAX_DOFS = 40000
 
 
 def _holes_start(pattern, args, half, timeout):
@@ -143,6 +155,7 @@ def _auto(pattern, args, half):
             chain.append(f"start: medium without holes, R = {measure_R(first)[0].R:.4g} mm "
                          f"({first.model.n_dofs} DOFs)")
             log.info("auto: %s", chain[-1])
+    sizes_of = {label: sizes[0] for label, _, _, sizes in levels if sizes}  # the creases' h_min per level
     for label, resolution, h_mm, sizes in levels:
         left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
         if left is not None and left <= 0 and prev is not None:  # (the first level reports its timeout)
@@ -168,7 +181,13 @@ def _auto(pattern, args, half):
         log.info("auto: %s", chain[-1])
         if prev is not None and abs(R - prev[3]) <= AUTO_RTOL * abs(R):
             change = 100 * abs(R - prev[3]) / abs(R)
-            why = (f"auto: {prev[1]} is converged: the next finer mesh changes R by {change:.2g}% <= "
+            faces = ""
+            if args.holes:
+                face, face_change = _face_check(pattern, args, half, prev, sizes_of[prev[1]], t0, chain)
+                if face is not None:
+                    return face
+                faces = f", finer faces (h_max = w/{AUTO_FACE_DIVS[0]:g}) by {face_change:.2g}%"
+            why = (f"auto: {prev[1]} is converged: the next finer mesh changes R by {change:.2g}%{faces} <= "
                    f"{100 * AUTO_RTOL:g}% ({'; '.join(chain)})")
             return prev[0], prev[1], why, prev[2], None
         last = prev
@@ -180,7 +199,8 @@ def _auto(pattern, args, half):
     n_levels = len(chain) - (first is not None)  # the start is not a level
     if n_levels > 1:
         hint = ("without --holes the line-hinge model's R keeps rising with refinement" if not args.holes
-                else "with holes R settles once the creases' elements are a few times smaller than the hole")
+                else "with holes R settles once the creases' elements are a few times smaller than the hole; "
+                "the faces' element size was not refined (that check runs once the creases' levels agree)")
         warning = (f"R is not converged under mesh refinement: the last refinement ({last[1]} -> {label}) "
                    f"changed it by {100 * abs(R - last[3]) / abs(R):.2g}%, more than {100 * AUTO_RTOL:g}% "
                    f"({'; '.join(chain)}); {hint} (docs/sim.md, 'Known limits')")
@@ -190,6 +210,132 @@ def _auto(pattern, args, half):
     elif stopped:
         warning += f"; the refinement ended early: {stopped}"
     return res, label, why, h_mm, warning
+
+
+def _face_check(pattern, args, half, base, h_min, t0, chain):
+    """With --holes: refine the faces of the level ``base`` = (SimResult, label, h_mm, R), its
+    largest element w/3 -> w/d for d in AUTO_FACE_DIVS at its creases' element size ``h_min``
+    (mm), each level started from the one before, until two successive R agree to AUTO_RTOL.
+
+    Called once the creases' levels agree.  Returns (outcome, change): outcome None when the
+    first face level agrees with ``base`` (``base`` stands; change its change of R in %), else
+    the (SimResult, label, reason, h_mm, warning) of :func:`_auto`: where two face levels agree,
+    what :func:`_cross_check` makes of the coarser of them, or the finest that ran with a "not converged"
+    warning, or ``base`` with a warning that the faces were not refined when none could run
+    (more than AUTO_FACE_MAX_DOFS, the --timeout, no convergence); change then None.
+    ``chain`` gets a line per face level."""
+    import time
+
+    from .mesh import MeshTooLarge, accordion_mesh
+    from .observables import measure_R
+    from .simulate import simulate
+
+    prev = (base[0], base[1], pattern.w / 3.0, base[3])
+    why_not = None
+    for div in AUTO_FACE_DIVS:
+        h_face = pattern.w / div
+        label = f"{base[1]}, h_max=w/{div:g}"
+        try:
+            mesh = accordion_mesh(pattern, half=prev[0].model.is_half, holes=True, sizes=(h_min, h_face))
+            n_dofs = 3 * int(mesh.in_faces.sum())
+            if n_dofs > AUTO_FACE_MAX_DOFS:
+                why_not = f"{label} would need ~{n_dofs} DOFs (more than {AUTO_FACE_MAX_DOFS})"
+        except MeshTooLarge as exc:
+            why_not = f"{label}: {exc}"
+        left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
+        if why_not is None and left is not None and left <= 0:
+            why_not = f"the --timeout of {args.timeout:g} s was spent before {label}"
+        if why_not is None:
+            res = simulate(pattern, "medium", sizes=(h_min, h_face), timeout=left, start=prev[0],
+                           **{**_simulate_kw(args, pattern, half), "half": prev[0].model.is_half})
+            if not res.success:
+                why_not = (f"{label} stopped at the --timeout" if "timeout" in res.message
+                           else f"{label} did not converge ({res.message})")
+        if why_not is not None:
+            break
+        R = measure_R(res)[0].R
+        change = 100 * abs(R - prev[3]) / abs(R)
+        chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs"
+                     + (", from the level before" if res.start and not res.start["fallback"] else "") + ")")
+        log.info("auto: %s", chain[-1])
+        if change <= 100 * AUTO_RTOL:
+            if prev[0] is base[0]:
+                return None, change
+            return _cross_check(pattern, args, half, prev, h_min, change, t0, chain), None
+        last, prev = prev, (res, label, h_face, R)
+    head = "; ".join(chain)
+    if prev[0] is base[0]:
+        warning = (f"R's convergence in the faces' element size was not checked ({why_not}): on N=3 l=12 w=10 "
+                   "R falls by 11-12% from h_max = w/3 to w/36 (docs/sim.md, 'Known limits')")
+        why = (f"auto: {base[1]} is converged in the creases' element size; the faces were not refined: "
+               f"{why_not} ({head})")
+        return (base[0], base[1], why, prev[2], warning), None
+    why = (f"auto: R not converged to {100 * AUTO_RTOL:g}% within the meshes tried; reporting the finest "
+           f"({head})" + (f"; {why_not}" if why_not else ""))
+    warning = (f"R is not converged under mesh refinement: refining the faces ({last[1]} -> {prev[1]}) changed "
+               f"it by {100 * abs(prev[3] - last[3]) / abs(prev[3]):.2g}%, more than {100 * AUTO_RTOL:g}% "
+               f"({head}); the faces' ridges want elements of a few tenths of a mm (docs/sim.md, "
+               "'Known limits')" + (f"; the refinement ended early: {why_not}" if why_not else ""))
+    return (prev[0], prev[1], why, prev[2], warning), None
+
+
+def _cross_check(pattern, args, half, level, h_min, face_change, t0, chain):
+    """The faces' refinement agreed at ``level`` = (SimResult, label, h_mm, R), which has finer
+    faces than the creases' check had: halve the creases' elements ``h_min`` there once more
+    (from its state) and return :func:`_auto`'s (SimResult, label, reason, h_mm, warning).
+    Measured 2026-12-14 (N=3 l=12 w=10 t=0.1, h_max = w/24 / w/36): h_min = r/3 -> r/6 moved R
+    by 3.4 / 4.9% (benchmarks/results/sim_converged_thickness_faces.csv), where at w/3 r/6 ->
+    r/12 had agreed: the two refinements do not commute."""
+    import time
+
+    from .mesh import MeshTooLarge, accordion_mesh
+    from .observables import measure_R
+    from .simulate import simulate
+
+    res0, label0, h_face, R0 = level
+    h_cross = h_min / 2.0
+    d = pattern.hole_radius / h_cross
+    label = f"h_min=r/{d:.3g}, h_max={label0.split('h_max=')[-1]}"
+    why_not = None
+    try:
+        mesh = accordion_mesh(pattern, half=res0.model.is_half, holes=True, sizes=(h_cross, h_face))
+        n_dofs = 3 * int(mesh.in_faces.sum())
+        if n_dofs > AUTO_FACE_MAX_DOFS:
+            why_not = f"{label} would need ~{n_dofs} DOFs (more than {AUTO_FACE_MAX_DOFS})"
+    except MeshTooLarge as exc:
+        why_not = f"{label}: {exc}"
+    left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
+    if why_not is None and left is not None and left <= 0:
+        why_not = f"the --timeout of {args.timeout:g} s was spent before {label}"
+    if why_not is None:
+        res = simulate(pattern, "medium", sizes=(h_cross, h_face), timeout=left, start=res0,
+                       **{**_simulate_kw(args, pattern, half), "half": res0.model.is_half})
+        if not res.success:
+            why_not = (f"{label} stopped at the --timeout" if "timeout" in res.message
+                       else f"{label} did not converge ({res.message})")
+    if why_not is not None:
+        why = (f"auto: {label0}: the faces' next finer mesh changes R by {face_change:.2g}% <= "
+               f"{100 * AUTO_RTOL:g}%; the creases were not refined again there: {why_not} ({'; '.join(chain)})")
+        warning = (f"R's convergence in the creases' element size at {label0} was not checked ({why_not}); on "
+                   "N=3 l=12 w=10 t=0.1 h_min = r/3 -> r/6 moved R by 3-5% at h_max = w/24-w/36 (docs/sim.md, "
+                   "'Known limits')")
+        return res0, label0, why, h_face, warning
+    R = measure_R(res)[0].R
+    change = 100 * abs(R - R0) / abs(R)
+    chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs"
+                 + (", from the level before" if res.start and not res.start["fallback"] else "") + ")")
+    log.info("auto: %s", chain[-1])
+    head = "; ".join(chain)
+    if change <= 100 * AUTO_RTOL:
+        why = (f"auto: {label0} is converged: the faces' next finer mesh changes R by {face_change:.2g}%, "
+               f"the creases' ({label}) by {change:.2g}% <= {100 * AUTO_RTOL:g}% ({head})")
+        return res0, label0, why, h_face, None
+    why = (f"auto: R not converged to {100 * AUTO_RTOL:g}% within the meshes tried; reporting the finest "
+           f"({head})")
+    warning = (f"R is not converged under mesh refinement: refining the creases again at the faces' size "
+               f"({label0} -> {label}) changed it by {change:.2g}%, more than {100 * AUTO_RTOL:g}% ({head}) "
+               "(docs/sim.md, 'Known limits')")
+    return res, label, why, h_face, warning
 
 
 #: most transverse creases simulate-accordion takes (N = 200 at coarse runs > 12 min)

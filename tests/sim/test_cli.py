@@ -151,6 +151,7 @@ def test_auto_with_holes_refines_the_creases(capsys, monkeypatch):
     import sim.cli as cli
 
     monkeypatch.setattr(cli, "AUTO_HOLE_LEVELS", (1.0, 2.0))
+    monkeypatch.setattr(cli, "AUTO_FACE_MAX_DOFS", 0)  # the faces' levels: the tests below
     argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--holes", "--json", "--quiet"]
     assert main(argv) == 0
     d = json.loads(capsys.readouterr().out)
@@ -166,6 +167,80 @@ def test_auto_with_holes_refines_the_creases(capsys, monkeypatch):
     assert d["mesh_sequencing"] is not None and d["mesh_sequencing"]["fallback"] is False
     assert d["params"]["h_mm"] == pytest.approx(10 / 3)
     assert d["params"]["h_min_mm"] <= 1.3 * r_hole / (1.0 if d["params"]["resolution"] == "h_min=r/1" else 2.0)
+
+
+def _levels(reason):
+    """(label, R mm, DOFs) of each level in a resolution_reason."""
+    import re
+
+    return [(m[0], float(m[1]), int(m[2]))
+            for m in re.findall(r"(h_min=r/[\d.]+(?:, h_max=w/[\d.]+)?): R = ([\d.]+) mm \((\d+) DOFs", reason)]
+
+
+def test_auto_with_holes_refines_the_faces(capsys):
+    """--holes --resolution auto refined only the creases' elements (h_min) at the faces' w/3
+    and called R converged (N=3 l=12 w=10 t=0.3: r/6 and r/12 agree to 0.7%), while refining
+    the faces moves R by 11% (2026-12-14, benchmarks/results/sim_convergence_faces_t0.3.csv):
+    the faces' elastic ridges are a few mm wide.  The whole default chain here (~30 s): after
+    the creases' levels the faces' largest element goes w/3 -> w/12 -> w/24 -> w/36, each level
+    from the one before; where two agree to 1% the creases are refined once more at the coarser
+    one's faces, and that level is reported as converged only if it agrees too (measured: r/12
+    at w/24 moves R by 2.8%, so the finest is reported with the warning)."""
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--holes", "--json", "--quiet"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    levels = _levels(d["resolution_reason"])
+    R = dict((label, r) for label, r, _ in levels)
+    creases = R["h_min=r/6"]
+    assert abs(R["h_min=r/12"] - creases) <= 0.01 * creases  # the creases' check passes at w/3
+    faces = [R[f"h_min=r/6, h_max=w/{div}"] for div in (12, 24, 36)]
+    assert abs(faces[0] - creases) > 0.03 * creases and creases - faces[1] > 0.08 * creases  # where R moved
+    assert abs(faces[2] - faces[1]) <= 0.01 * faces[1]  # the faces agree at w/24 -> w/36 ...
+    cross = R["h_min=r/12, h_max=w/24"]  # ... so the creases are refined again at w/24, last
+    assert levels[-1][0] == "h_min=r/12, h_max=w/24" and d["params"]["h_mm"] == pytest.approx(10 / 24)
+    if abs(cross - faces[1]) <= 0.01 * faces[1]:
+        assert d["params"]["resolution"] == "h_min=r/6, h_max=w/24" and not d["warnings"]
+        assert d["R_mm"] == pytest.approx(faces[1], rel=1e-3)  # (the reason prints 4 digits)
+    else:
+        assert d["params"]["resolution"] == "h_min=r/12, h_max=w/24"
+        assert d["R_mm"] == pytest.approx(cross, rel=1e-3)
+        assert len(d["warnings"]) == 1 and "refining the creases again at the faces' size" in d["warnings"][0]
+
+
+def test_auto_with_holes_says_when_the_faces_are_not_refined(capsys, monkeypatch):
+    """A face level too large to run (the paper's N=13 l=60 w=14.3 needs 53k DOFs at w/12):
+    the creases' converged level is reported, with a warning that the faces were not refined;
+    one that runs and moves R by more than 1% is reported with the "not converged" warning."""
+    import sim.cli as cli
+
+    monkeypatch.setattr(cli, "AUTO_HOLE_LEVELS", (6.0, 12.0))
+    monkeypatch.setattr(cli, "AUTO_FACE_MAX_DOFS", 3000)  # r/6 at w/12: 3951 DOFs (3914 free)
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--holes", "--json", "--quiet"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["params"]["resolution"] == "h_min=r/6" and d["params"]["h_mm"] == pytest.approx(10 / 3)
+    assert "the faces were not refined" in d["resolution_reason"] and "would need ~3951 DOFs" in d["resolution_reason"]
+    assert len(d["warnings"]) == 1 and "faces' element size was not checked" in d["warnings"][0]
+    monkeypatch.setattr(cli, "AUTO_FACE_MAX_DOFS", 40000)
+    monkeypatch.setattr(cli, "AUTO_FACE_DIVS", (12.0,))
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["params"]["resolution"] == "h_min=r/6, h_max=w/12"
+    levels = dict((label, R) for label, R, _ in _levels(d["resolution_reason"]))
+    assert d["R_mm"] == pytest.approx(levels["h_min=r/6, h_max=w/12"], rel=1e-3)
+    warned = [w for w in d["warnings"] if "not converged under mesh refinement" in w]
+    assert len(warned) == 1 and "refining the faces (h_min=r/6 -> h_min=r/6, h_max=w/12)" in warned[0]
+    # two face levels that agree (the same one twice) whose creases' check at their faces is
+    # too large to run: the face level is reported, with a warning that the creases were not
+    # refined again there
+    monkeypatch.setattr(cli, "AUTO_FACE_DIVS", (12.0, 12.0))
+    monkeypatch.setattr(cli, "AUTO_FACE_MAX_DOFS", 5000)  # r/12 at w/12: 5421 DOFs
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["params"]["resolution"] == "h_min=r/6, h_max=w/12" and d["params"]["h_mm"] == pytest.approx(10 / 12)
+    assert "the creases were not refined again there" in d["resolution_reason"]
+    assert len(d["warnings"]) == 1
+    assert "creases' element size at h_min=r/6, h_max=w/12 was not checked" in d["warnings"][0]
 
 
 @pytest.mark.parametrize("w_mm, t_mm", [("10", "1.5"), ("2.6", "0.3")])

@@ -1,4 +1,7 @@
-"""R converges under refinement (issue 3) once the vertices carry the paper's holes.
+"""R converges under refinement of the creases' elements (issue 3) once the vertices carry
+the paper's holes.  (The faces' elements are a second refinement, at h_min = r/6: with
+h_max = w/3 -> w/12 -> w/24 -> w/36 R = 65.7, 61.7, 58.3, 58.6 mm on this pattern, 2026-12-14;
+tested through the ``--holes --resolution auto`` chain in tests/sim/test_cli.py.)
 
 The line-hinge model has a singularity where frustrated creases meet; the paper's FEM cuts
 holes of radius sqrt(2) S0 there (supplementary materials).  With them R settles when the
