@@ -212,6 +212,42 @@ def _auto(pattern, args, half):
     return res, label, why, h_mm, warning
 
 
+def _extra_level(pattern, args, half, start, sizes, label, t0, chain):
+    """One --holes refinement level beyond the creases' (:func:`_face_check`,
+    :func:`_cross_check`): ``sizes`` = (h_min, h_max) mm, folded from the SimResult ``start``.
+
+    Returns (SimResult, R mm, None) and appends the level's line to ``chain``, or (None, None,
+    why it was not run or did not converge): more than AUTO_FACE_MAX_DOFS, a mesh too large,
+    the --timeout spent or reached, no convergence."""
+    import time
+
+    from .mesh import MeshTooLarge, accordion_mesh
+    from .observables import measure_R
+    from .simulate import simulate
+
+    half = start.model.is_half
+    try:
+        mesh = accordion_mesh(pattern, half=half, holes=True, sizes=sizes)
+        n_dofs = 3 * int(mesh.in_faces.sum())
+        if n_dofs > AUTO_FACE_MAX_DOFS:
+            return None, None, f"{label} would need ~{n_dofs} DOFs (more than {AUTO_FACE_MAX_DOFS})"
+    except MeshTooLarge as exc:
+        return None, None, f"{label}: {exc}"
+    left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
+    if left is not None and left <= 0:
+        return None, None, f"the --timeout of {args.timeout:g} s was spent before {label}"
+    res = simulate(pattern, "medium", sizes=sizes, timeout=left, start=start,
+                   **{**_simulate_kw(args, pattern, half), "half": half})
+    if not res.success:
+        return None, None, (f"{label} stopped at the --timeout" if "timeout" in res.message
+                            else f"{label} did not converge ({res.message})")
+    R = measure_R(res)[0].R
+    chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs"
+                 + (", from the level before" if res.start and not res.start["fallback"] else "") + ")")
+    log.info("auto: %s", chain[-1])
+    return res, R, None
+
+
 def _face_check(pattern, args, half, base, h_min, t0, chain):
     """With --holes: refine the faces of the level ``base`` = (SimResult, label, h_mm, R), its
     largest element w/3 -> w/d for d in AUTO_FACE_DIVS at its creases' element size ``h_min``
@@ -224,40 +260,15 @@ def _face_check(pattern, args, half, base, h_min, t0, chain):
     warning, or ``base`` with a warning that the faces were not refined when none could run
     (more than AUTO_FACE_MAX_DOFS, the --timeout, no convergence); change then None.
     ``chain`` gets a line per face level."""
-    import time
-
-    from .mesh import MeshTooLarge, accordion_mesh
-    from .observables import measure_R
-    from .simulate import simulate
-
     prev = (base[0], base[1], pattern.w / 3.0, base[3])
     why_not = None
     for div in AUTO_FACE_DIVS:
         h_face = pattern.w / div
         label = f"{base[1]}, h_max=w/{div:g}"
-        try:
-            mesh = accordion_mesh(pattern, half=prev[0].model.is_half, holes=True, sizes=(h_min, h_face))
-            n_dofs = 3 * int(mesh.in_faces.sum())
-            if n_dofs > AUTO_FACE_MAX_DOFS:
-                why_not = f"{label} would need ~{n_dofs} DOFs (more than {AUTO_FACE_MAX_DOFS})"
-        except MeshTooLarge as exc:
-            why_not = f"{label}: {exc}"
-        left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
-        if why_not is None and left is not None and left <= 0:
-            why_not = f"the --timeout of {args.timeout:g} s was spent before {label}"
-        if why_not is None:
-            res = simulate(pattern, "medium", sizes=(h_min, h_face), timeout=left, start=prev[0],
-                           **{**_simulate_kw(args, pattern, half), "half": prev[0].model.is_half})
-            if not res.success:
-                why_not = (f"{label} stopped at the --timeout" if "timeout" in res.message
-                           else f"{label} did not converge ({res.message})")
+        res, R, why_not = _extra_level(pattern, args, half, prev[0], (h_min, h_face), label, t0, chain)
         if why_not is not None:
             break
-        R = measure_R(res)[0].R
         change = 100 * abs(R - prev[3]) / abs(R)
-        chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs"
-                     + (", from the level before" if res.start and not res.start["fallback"] else "") + ")")
-        log.info("auto: %s", chain[-1])
         if change <= 100 * AUTO_RTOL:
             if prev[0] is base[0]:
                 return None, change
@@ -286,33 +297,10 @@ def _cross_check(pattern, args, half, level, h_min, face_change, t0, chain):
     Measured 2026-12-14 (N=3 l=12 w=10 t=0.1, h_max = w/24 / w/36): h_min = r/3 -> r/6 moved R
     by 3.4 / 4.9% (benchmarks/results/sim_converged_thickness_faces.csv), where at w/3 r/6 ->
     r/12 had agreed: the two refinements do not commute."""
-    import time
-
-    from .mesh import MeshTooLarge, accordion_mesh
-    from .observables import measure_R
-    from .simulate import simulate
-
     res0, label0, h_face, R0 = level
     h_cross = h_min / 2.0
-    d = pattern.hole_radius / h_cross
-    label = f"h_min=r/{d:.3g}, h_max={label0.split('h_max=')[-1]}"
-    why_not = None
-    try:
-        mesh = accordion_mesh(pattern, half=res0.model.is_half, holes=True, sizes=(h_cross, h_face))
-        n_dofs = 3 * int(mesh.in_faces.sum())
-        if n_dofs > AUTO_FACE_MAX_DOFS:
-            why_not = f"{label} would need ~{n_dofs} DOFs (more than {AUTO_FACE_MAX_DOFS})"
-    except MeshTooLarge as exc:
-        why_not = f"{label}: {exc}"
-    left = None if args.timeout is None else max(args.timeout - (time.perf_counter() - t0), 0.0)
-    if why_not is None and left is not None and left <= 0:
-        why_not = f"the --timeout of {args.timeout:g} s was spent before {label}"
-    if why_not is None:
-        res = simulate(pattern, "medium", sizes=(h_cross, h_face), timeout=left, start=res0,
-                       **{**_simulate_kw(args, pattern, half), "half": res0.model.is_half})
-        if not res.success:
-            why_not = (f"{label} stopped at the --timeout" if "timeout" in res.message
-                       else f"{label} did not converge ({res.message})")
+    label = f"h_min=r/{pattern.hole_radius / h_cross:.3g}, h_max={label0.split('h_max=')[-1]}"
+    res, R, why_not = _extra_level(pattern, args, half, res0, (h_cross, h_face), label, t0, chain)
     if why_not is not None:
         why = (f"auto: {label0}: the faces' next finer mesh changes R by {face_change:.2g}% <= "
                f"{100 * AUTO_RTOL:g}%; the creases were not refined again there: {why_not} ({'; '.join(chain)})")
@@ -320,11 +308,7 @@ def _cross_check(pattern, args, half, level, h_min, face_change, t0, chain):
                    "N=3 l=12 w=10 t=0.1 h_min = r/3 -> r/6 moved R by 3-5% at h_max = w/24-w/36 (docs/sim.md, "
                    "'Known limits')")
         return res0, label0, why, h_face, warning
-    R = measure_R(res)[0].R
     change = 100 * abs(R - R0) / abs(R)
-    chain.append(f"{label}: R = {R:.4g} mm ({res.model.n_dofs} DOFs"
-                 + (", from the level before" if res.start and not res.start["fallback"] else "") + ")")
-    log.info("auto: %s", chain[-1])
     head = "; ".join(chain)
     if change <= 100 * AUTO_RTOL:
         why = (f"auto: {label0} is converged: the faces' next finer mesh changes R by {face_change:.2g}%, "
