@@ -92,9 +92,9 @@ AUTO_LEVELS = (("h=w/1.5", None, 1 / 1.5), ("h=w/2.2", None, 1 / 2.2), ("medium"
                ("fine", "fine", None))
 AUTO_RTOL = 0.01
 #: with --holes: the element size at the creases halved from a third of the hole radius, the
-#: largest kept at medium's w/3.  The holes' mesh always resolves the hole (h_min <= r/3), so the
-#: levels above would only coarsen the faces (halving h_max moves R by 0.4%) and call R
-#: converged without refining the creases, where it does move: N=3 l=12 w=10 t=0.3, h_min =
+#: largest kept at medium's w/3 (the faces are refined after, AUTO_FACE_DIVS).  The holes' mesh
+#: always resolves the hole (h_min <= r/3), so the levels above would call R converged without
+#: refining the creases, where it does move: N=3 l=12 w=10 t=0.3, h_min =
 #: r/3, r/4.5, r/6, r/9: R = 63.63, 64.16, 65.67, 65.70 mm (benchmarks/results/
 #: sim_convergence_t0.3.csv; steps of 1.5 are too small to see the jump at r/6).
 AUTO_HOLE_LEVELS = (3.0, 6.0, 12.0)
@@ -107,8 +107,9 @@ AUTO_HOLE_LEVELS = (3.0, 6.0, 12.0)
 #: --faces; the "halving h_max moves R by 0.4%" measured before halved a size the grading
 #: never reached).
 AUTO_FACE_DIVS = (12.0, 24.0, 36.0)
-#: a face level of more free DOFs is not run (the refinement ends there, with a warning): the
-#: paper's N=13 l=60 w=14.3 half model at r/3 has 24k DOFs, 53k at h_max = w/12, 130k at w/24
+#: a face or cross level of more DOFs (3 per node in the mesh) is not run (the refinement ends
+#: there, with a warning): the paper's N=13 l=60 w=14.3 half model at r/3 has 24k DOFs, 53k at
+#: h_max = w/12, 130k at w/24
 AUTO_FACE_MAX_DOFS = 40000
 
 
