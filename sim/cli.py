@@ -109,8 +109,9 @@ AUTO_HOLE_LEVELS = (3.0, 6.0, 12.0)
 AUTO_FACE_DIVS = (12.0, 24.0, 36.0)
 #: a face or cross level of more DOFs (3 per node in the mesh) is not run (the refinement ends
 #: there, with a warning): the paper's N=13 l=60 w=14.3 half model at r/3 has 24k DOFs, 53k at
-#: h_max = w/12, 130k at w/24
-AUTO_FACE_MAX_DOFS = 40000
+#: h_max = w/12, 130k at w/24 (3.1 GB peak, 98-106 s from the w/12 state), 254k at w/36
+#: (measured 2026-12-14, docs/sim.md "Known limits")
+AUTO_FACE_MAX_DOFS = 150000
 
 
 def _holes_start(pattern, args, half, timeout):

@@ -208,7 +208,7 @@ def test_auto_with_holes_refines_the_faces(capsys):
 
 
 def test_auto_with_holes_says_when_the_faces_are_not_refined(capsys, monkeypatch):
-    """A face level too large to run (the paper's N=13 l=60 w=14.3 needs 53k DOFs at w/12):
+    """A face level too large to run (the paper's N=13 l=60 w=14.3 needs 254k DOFs at w/36):
     the creases' converged level is reported, with a warning that the faces were not refined;
     one that runs and moves R by more than 1% is reported with the "not converged" warning."""
     import sim.cli as cli
