@@ -33,7 +33,7 @@ KEYS = ["N", "l_mm", "w_mm", "t_mm", "h_min_div", "h_max_div", "h_min_mm", "n_do
         "psi_edge_dev2_deg2", "newton_iterations", "wall_s", "regime", "edge_out_of_plane", "twist_contrast"]
 
 
-def run(N: int, l: float, w: float, t: float, div: float, h_max_div: float = 3.0) -> dict:
+def run(N: int, l: float, w: float, t: float, div: float, h_max_div: float) -> dict:
     p = Pattern(N=N, l=l, w=w, t=t)
     h_min = p.hole_radius / div
     t0 = time.perf_counter()
@@ -49,9 +49,9 @@ def run(N: int, l: float, w: float, t: float, div: float, h_max_div: float = 3.0
 
 
 PARTS = {
-    "thickness": [(3, 12.0, 10.0, t, 6.0) for t in (0.3, 0.2, 0.1, 0.05)],
+    "thickness": [(3, 12.0, 10.0, t, 6.0, 3.0) for t in (0.3, 0.2, 0.1, 0.05)],
     "thickness_faces": [(3, 12.0, 10.0, t, 6.0, d) for t in (0.3, 0.2, 0.1, 0.05) for d in (24.0, 36.0)],
-    "scaling": [(5, l, 10.0, 0.3, 4.5) for l in (15.0, 30.0, 60.0)] + [(5, l, 20.0, 0.3, 4.5) for l in (15.0, 30.0)],
+    "scaling": [(5, l, w, 0.3, 4.5, 3.0) for w, ls in ((10.0, (15.0, 30.0, 60.0)), (20.0, (15.0, 30.0))) for l in ls],
 }
 
 
@@ -63,6 +63,7 @@ def _done(path: Path) -> list[dict]:
 
 
 def _key(row) -> tuple:
+    """A CSV row's case; rows written before the h_max_div column had w/3."""
     return tuple(float(row.get(k) or 3.0) if k == "h_max_div" else float(row[k])
                  for k in ("N", "l_mm", "w_mm", "t_mm", "h_min_div", "h_max_div"))
 
@@ -76,10 +77,10 @@ def main():
     rows = _done(path)
     have = {_key(r) for r in rows}
     for case in PARTS[args.part]:
-        if tuple(float(c) for c in (case + (3.0,))[:6]) in have:
+        if tuple(float(c) for c in case) in have:
             continue
-        print(f"running N={case[0]} l={case[1]} w={case[2]} t={case[3]} h_min=r/{case[4]}"
-              + (f" h_max=w/{case[5]}" if len(case) > 5 else ""), file=sys.stderr, flush=True)
+        print(f"running N={case[0]} l={case[1]} w={case[2]} t={case[3]} h_min=r/{case[4]} h_max=w/{case[5]}",
+              file=sys.stderr, flush=True)
         row = run(*case)
         print(row, flush=True)
         rows.append(row)

@@ -67,10 +67,7 @@ def main():
                             "energy_Nmm": res.energy["total"] if res.success else None})
             rows.append(row)
             print(row, flush=True)
-            with open(OUT / name, "w", newline="") as fh:
-                wr = csv.DictWriter(fh, fieldnames=list(row))
-                wr.writeheader()
-                wr.writerows(rows)
+            _write(OUT / name, rows)
 
 
 def _faces(p, args):
@@ -87,10 +84,15 @@ def _faces(p, args):
                "newton_iterations": res.newton_iterations}
         rows.append(row)
         print(row, flush=True)
-        with open(OUT / f"sim_convergence_faces_t{p.t:g}.csv", "w", newline="") as fh:
-            wr = csv.DictWriter(fh, fieldnames=list(row))
-            wr.writeheader()
-            wr.writerows(rows)
+        _write(OUT / f"sim_convergence_faces_t{p.t:g}.csv", rows)
+
+
+def _write(path, rows):
+    """All rows so far (rewritten after each run, so an interrupted study keeps its rows)."""
+    with open(path, "w", newline="") as fh:
+        wr = csv.DictWriter(fh, fieldnames=list(rows[-1]))
+        wr.writeheader()
+        wr.writerows(rows)
 
 
 if __name__ == "__main__":
