@@ -97,3 +97,33 @@ def test_pardiso_folds_to_the_same_equilibrium_as_qdldl(pair):
 def test_an_unknown_linear_solver_is_refused():
     with pytest.raises(ValueError, match="linear_solver"):
         simulate(Pattern(N=3, l=12.0, w=10.0), h_mm=5.0, linear_solver="mumps")
+
+
+@pytest.mark.parametrize("lam", [0.5, 2.0])
+def test_geometrically_similar_sheets_fold_to_similar_shapes(pair, lam):
+    """Dimensional analysis: scaling l, w, t (so S0 = 3t and k = B / 2S0), the mesh and the
+    imperfection by lam scales every energy term by lam^3 (membrane E t eps^2 A, bending
+    E t^3 kappa^2 A, creases k psi^2 L), so the equilibrium is the same shape lam times larger:
+    R by lam, energy by lam^3.  An absolute length or tolerance hidden anywhere in the mesh, the
+    model or the solver's path (step caps, mirror-plane tests, stopping rules) breaks it.
+    Measured 2026-12-14 on N=3 l=12 w=10 t=0.3, lam = 0.5 and 2: positions equal to 1e-14 mm at
+    h = w/2 and w/1.5, to 1e-13 mm with holes at (r/3, w/3), the same Newton iterations."""
+    p, half, _ = pair
+    q = Pattern(N=3, l=lam * p.l, w=lam * p.w, t=lam * p.t)
+    res = simulate(q, h_mm=lam * 5.0, half=True, imperfection=lam * 1e-3)
+    assert res.success
+    assert len(res.x) == len(half.x) and res.newton_iterations == half.newton_iterations
+    np.testing.assert_allclose(res.x / lam, half.x, rtol=0, atol=1e-9 * p.l)
+    assert measure_R(res)[0].R / lam == pytest.approx(measure_R(half)[0].R, rel=1e-9)
+    assert res.energy["total"] / lam**3 == pytest.approx(half.energy["total"], rel=1e-9)
+
+
+def test_stiffer_material_folds_to_the_same_shape(pair):
+    """Without loads every energy term is proportional to E: the shape does not depend on it
+    (of the material constants only nu shapes the sheet), the energy scales with it."""
+    p, half, _ = pair
+    q = Pattern(N=3, l=p.l, w=p.w, t=p.t, E=7.0 * p.E)
+    res = simulate(q, h_mm=5.0, half=True)
+    assert res.success
+    np.testing.assert_allclose(res.x, half.x, rtol=0, atol=1e-9 * p.l)
+    assert res.energy["total"] == pytest.approx(7.0 * half.energy["total"], rel=1e-9)
