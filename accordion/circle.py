@@ -501,15 +501,18 @@ def _bootstrap_k(U, mid, normal, k, dist, n_boot, seed, iters=12):
     zz = x * x + y * y
     th0 = math.atan2(-normal[1], -normal[0])
     p = np.tile([A0, 0.0, th0], (n_boot, 1))
-    for _ in range(iters):
-        d, J = _cl_residual_jac(p[:, :1], p[:, 1:2], p[:, 2:3], x, y, zz)
-        JtJ = np.einsum("bni,bnj->bij", J, J)
-        Jtr = np.einsum("bni,bn->bi", J, d)
-        try:
-            step = np.linalg.solve(JtJ + 1e-14 * np.eye(3), Jtr[..., None])[..., 0]
-        except np.linalg.LinAlgError:
-            return None
-        p = p - step
+    # A replicate whose Gauss-Newton diverges goes non-finite and is dropped below (``ok``);
+    # the floating-point warnings it raises on the way are not the user's concern.
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for _ in range(iters):
+            d, J = _cl_residual_jac(p[:, :1], p[:, 1:2], p[:, 2:3], x, y, zz)
+            JtJ = np.einsum("bni,bnj->bij", J, J)
+            Jtr = np.einsum("bni,bn->bi", J, d)
+            try:
+                step = np.linalg.solve(JtJ + 1e-14 * np.eye(3), Jtr[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                return None
+            p = p - step
     ok = np.all(np.isfinite(p), axis=1)
     if ok.sum() < 20:
         return None
