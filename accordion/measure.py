@@ -19,10 +19,13 @@ from .circle import CircleFit, fit_circle
 from .plane import Plane, fit_plane
 from .polyline import Segmentation, detect_vertices, kappa_discrete
 
-__all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile", "STRAIGHT_ARC_DEG"]
+__all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile", "STRAIGHT_ARC_DEG", "ZIGZAG_SIGMAS"]
 
 #: Below this subtended angle a crease is straight (rounding-level curvature).
 STRAIGHT_ARC_DEG = 1e-6
+#: A crease zig-zags (is no arc) when a turning angle against the others' sense is larger than
+#: this many of its standard errors and than the mean turning angle (:attr:`CreaseMeasurement.zigzag`).
+ZIGZAG_SIGMAS = 3.0
 
 
 @dataclass(frozen=True)
@@ -92,11 +95,25 @@ class CreaseMeasurement:
         return bool((lo <= 0 <= hi) or self.fit.arc_angle_deg < STRAIGHT_ARC_DEG)
 
     @property
+    def zigzag(self) -> bool:
+        """True when the crease zig-zags instead of curving: some vertex turns against the
+        sense of the others by more than ``ZIGZAG_SIGMAS`` standard errors and by more than
+        the mean turning angle.
+
+        A curved accordion's vertices all turn the same way (the paper's dtheta_i, a few
+        degrees each); a sheet whose transverse creases fold the central crease itself (seen
+        in simulated states with long faces and few creases: N=5 l=60 w=10 t=0.3 with holes,
+        turning angles +77, -78, +82, -78, +77 deg) does not curve, and a circle through it
+        has no meaning: R is then reported as null (:meth:`to_dict`).
+        """
+        return bool(self.success) and _zigzag(self.turning_angles, self.turning_angle_std)
+
+    @property
     def R_vertex(self) -> float | None:
         """Radius of the circle through the vertices, or None (also when the crease, or the
         vertices, are straight within their uncertainty: a flat sheet gave 5e11 mm)."""
         vf = self.vertex_fit
-        if vf is None or not vf or self.straight or vf.curvature_ci95[0] <= 0.0:
+        if vf is None or not vf or self.straight or self.zigzag or vf.curvature_ci95[0] <= 0.0:
             return None
         return vf.radius
 
@@ -121,13 +138,16 @@ class CreaseMeasurement:
         ci = self.R_ci95
         cci = self.curvature_ci95
         rv = self.R_vertex
+        # A zig-zag crease has no circle to quote (R, curvature and their intervals null).
+        arc = self.success and not self.zigzag
         d = {
             # A crease straight within its uncertainty has no finite R to quote: null, never
             # a wild number (its curvature and interval are the answer).
-            f"R_{unit}": self.R * scale if self.success and not self.straight else None,
-            f"R_{unit}_ci95": [ci[0] * scale, ci[1] * scale] if self.success else None,
-            f"curvature_per_{unit}": self.curvature / scale if self.success else None,
-            f"curvature_per_{unit}_ci95": [cci[0] / scale, cci[1] / scale] if self.success else None,
+            f"R_{unit}": self.R * scale if arc and not self.straight else None,
+            f"R_{unit}_ci95": [ci[0] * scale, ci[1] * scale] if arc else None,
+            f"curvature_per_{unit}": self.curvature / scale if arc else None,
+            f"curvature_per_{unit}_ci95": [cci[0] / scale, cci[1] / scale] if arc else None,
+            "crease_zigzag": bool(self.zigzag),
             f"R_vertex_{unit}": None if rv is None else rv * scale,
             f"fit_rms_{unit}": f.rms * scale if self.success else None,
             "arc_angle_deg": f.arc_angle_deg if self.success else None,
@@ -264,7 +284,11 @@ def measure_crease(
             if len(seg.vertices) >= 3:
                 vfit = fit_circle(seg.vertices)
     lo_c, hi_c = curv_ci
-    if lo_c <= 0 <= hi_c or fit.arc_angle_deg < STRAIGHT_ARC_DEG:
+    if _zigzag(theta, theta_std):
+        warnings.append("the crease zig-zags instead of curving (turning angles "
+                        + ", ".join(f"{a:+.1f}" for a in np.degrees(theta)) + " deg): no circle describes it, "
+                        "R and the curvature are reported as null")
+    elif lo_c <= 0 <= hi_c or fit.arc_angle_deg < STRAIGHT_ARC_DEG:
         warnings.append("the crease is straight within its uncertainty: R is unbounded (reported as null); "
                         "quote the curvature and its interval")
     kappa = None
@@ -288,6 +312,19 @@ def measure_crease(
         towards_2d=t2,
         warnings=tuple(warnings),
     )
+
+
+def _zigzag(theta, theta_std) -> bool:
+    """Turning angles (radians) of which one turns against the others' sense by more than
+    ``ZIGZAG_SIGMAS`` of its standard errors and more than their mean (``CreaseMeasurement.zigzag``)."""
+    th = np.asarray(theta, float)
+    if th.size < 2:
+        return False
+    sd = np.asarray(theta_std, float)
+    sd = sd if sd.shape == th.shape else np.zeros_like(th)
+    mean = float(th.mean())
+    against = -np.sign(mean) * th if mean != 0 else np.abs(th)
+    return bool(np.any((against > ZIGZAG_SIGMAS * sd) & (against > abs(mean))))
 
 
 def curvature_profile(

@@ -5,15 +5,11 @@ creases a fraction of the hole radius (tests/sim/test_convergence.py, sim_conver
     .venv/bin/python benchmarks/sim_converged.py thickness_faces  # the same with h_max = w/24, w/36
     .venv/bin/python benchmarks/sim_converged.py scaling          # t = 0.3 mm, N=5, l x w grid
     .venv/bin/python benchmarks/sim_converged.py scaling_faces    # the same with h_max = w/12, w/24 (w/36)
-    .venv/bin/python benchmarks/sim_converged.py long_faces       # N=5 l=60 w=10 (regime II): a chain of meshes
 
 "thickness" and "scaling" keep the faces' largest element at w/3, which (measured 2026-12-14,
 sim_convergence.py --faces) leaves R 11-12% high on N=3 l=12 w=10: they are converged in the
 creases' element size only.  "thickness_faces" and "scaling_faces" refine the faces too
 ("scaling_faces": w/36 only on the 20 mm faces; on 10 mm faces w/36 is below h_min = r/4.5).
-"long_faces" is a chain: each mesh after the first starts from the state of the one named in its
-"start" column (mesh sequencing, sim.transfer), back and forth, to tell two equilibria from an
-unconverged one; a rerun repeats the whole chain unless every row is there.
 
 Each run is one row of benchmarks/results/sim_converged_<part>.csv, written as it finishes;
 a rerun skips the rows already there (delete the file to start again).  Strict half model
@@ -37,16 +33,15 @@ from sim.simulate import simulate
 OUT = Path(__file__).parent / "results"
 KEYS = ["N", "l_mm", "w_mm", "t_mm", "h_min_div", "h_max_div", "h_min_mm", "n_dofs", "converged", "R_mm",
         "psi_edge_dev2_deg2", "newton_iterations", "wall_s", "regime", "edge_out_of_plane", "twist_contrast",
-        "start", "energy_total_Nmm", "energy_bending_Nmm", "energy_membrane_Nmm", "energy_creases_Nmm"]
+        "crease_zigzag", "energy_total_Nmm", "energy_bending_Nmm", "energy_membrane_Nmm", "energy_creases_Nmm"]
 
 
-def run(N: int, l: float, w: float, t: float, div: float, h_max_div: float, start=None, start_label: str = "flat"):
-    """One folding (from flat, or from ``start``: a SimResult on another mesh); (CSV row, SimResult)."""
+def run(N: int, l: float, w: float, t: float, div: float, h_max_div: float) -> dict:
+    """One folding from flat; its CSV row (R_mm null where the crease zig-zags: accordion.measure)."""
     p = Pattern(N=N, l=l, w=w, t=t)
     h_min = p.hole_radius / div
     t0 = time.perf_counter()
-    res = simulate(p, half=True, holes=True, sizes=(h_min, w / h_max_div), mirror_check=False, timeout=1800,
-                   start=start)
+    res = simulate(p, half=True, holes=True, sizes=(h_min, w / h_max_div), mirror_check=False, timeout=1800)
     wall = round(time.perf_counter() - t0, 1)
     s = summarize(res, "sizes") if res.success else {}
     reg = s.get("regime_evidence", {})
@@ -55,21 +50,17 @@ def run(N: int, l: float, w: float, t: float, div: float, h_max_div: float, star
             "n_dofs": res.model.n_dofs, "converged": bool(res.success), "R_mm": s.get("R_mm"),
             "psi_edge_dev2_deg2": s.get("psi_edge_dev2_deg2"), "newton_iterations": res.newton_iterations,
             "wall_s": wall, "regime": reg.get("regime"), "edge_out_of_plane": reg.get("edge_out_of_plane"),
-            "twist_contrast": reg.get("twist_contrast"), "start": start_label,
+            "twist_contrast": reg.get("twist_contrast"), "crease_zigzag": s.get("crease_zigzag"),
             "energy_total_Nmm": e.get("total"), "energy_bending_Nmm": e.get("bending"),
             "energy_membrane_Nmm": e.get("membrane"),
-            "energy_creases_Nmm": sum(v for k, v in e.items() if k.startswith("crease"))}, res
+            "energy_creases_Nmm": sum(v for k, v in e.items() if k.startswith("crease"))}
 
 
 _SCALING_LW = ((10.0, (15.0, 30.0, 60.0)), (20.0, (15.0, 30.0)))
-#: (h_min_div, h_max_div, index of the start state in this list or None: from flat)
-_LONG = (5, 60.0, 10.0, 0.3)
-LONG_CHAIN = [(4.5, 12.0, None), (4.5, 24.0, 0), (4.5, 12.0, 1), (4.5, 35.0, 1), (9.0, 24.0, 1), (9.0, 35.0, 3)]
 PARTS = {
     "thickness": [(3, 12.0, 10.0, t, 6.0, 3.0) for t in (0.3, 0.2, 0.1, 0.05)],
     "thickness_faces": [(3, 12.0, 10.0, t, 6.0, d) for t in (0.3, 0.2, 0.1, 0.05) for d in (24.0, 36.0)],
     "scaling": [(5, l, w, 0.3, 4.5, 3.0) for w, ls in _SCALING_LW for l in ls],
-    "long_faces": [],  # LONG_CHAIN
     "scaling_faces": [(5, l, w, 0.3, 4.5, d) for d in (12.0, 24.0, 36.0) for w, ls in _SCALING_LW for l in ls
                       if w / d >= Pattern(N=5, l=l, w=w, t=0.3).hole_radius / 4.5],
 }
@@ -95,17 +86,13 @@ def main():
     OUT.mkdir(exist_ok=True)
     path = OUT / f"sim_converged_{args.part}.csv"
     rows = _done(path)
-    if args.part == "long_faces":
-        if len(rows) < len(LONG_CHAIN):
-            _chain(path)
-        return
     have = {_key(r) for r in rows}
     for case in PARTS[args.part]:
         if tuple(float(c) for c in case) in have:
             continue
         print(f"running N={case[0]} l={case[1]} w={case[2]} t={case[3]} h_min=r/{case[4]} h_max=w/{case[5]}",
               file=sys.stderr, flush=True)
-        row, _ = run(*case)
+        row = run(*case)
         print(row, flush=True)
         rows.append(row)
         _write(path, rows)
@@ -125,20 +112,6 @@ def _write(path: Path, rows: list[dict]) -> None:
         wr = csv.DictWriter(fh, fieldnames=KEYS)
         wr.writeheader()
         wr.writerows(rows)
-
-
-def _chain(path: Path) -> None:
-    """LONG_CHAIN on the long-faced pattern, each row written as it finishes."""
-    rows, states = [], []
-    for div, hdiv, k in LONG_CHAIN:
-        label = "flat" if k is None else f"r/{LONG_CHAIN[k][0]:g} w/{LONG_CHAIN[k][1]:g}"
-        print(f"running N={_LONG[0]} l={_LONG[1]} w={_LONG[2]} h_min=r/{div:g} h_max=w/{hdiv:g} from {label}",
-              file=sys.stderr, flush=True)
-        row, res = run(*_LONG, div, hdiv, start=None if k is None else states[k], start_label=label)
-        print(row, flush=True)
-        rows.append(row)
-        states.append(res)
-        _write(path, rows)
 
 
 def _fit(rows: list[dict], label: str) -> None:

@@ -417,6 +417,9 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
     x, X, faces, source = full_sheet(res)
     twist = twist_profile(res)
     regime = classify_regime(x, X, p, twist, decidable=res.mesh.cells != "crossed")
+    if m.zigzag:  # the paper's regimes are shapes of a curving crease
+        regime = dict(regime, regime=None, basis="the central crease zig-zags instead of curving (its vertices "
+                      "turn both ways): none of the paper's regimes, which are shapes of a curved crease")
     pe = psi_edge(res)
     params = p.to_dict()
     params.update({"resolution": resolution, "h_mm": h_mm, "h_min_mm": float(res.mesh.h_min),

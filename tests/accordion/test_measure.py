@@ -112,3 +112,43 @@ def test_correlated_points_widen_the_turning_angles_errors_too():
     factor = math.sqrt(len(Q) * step / L)
     assert factor > 2.5
     assert np.allclose(fixed.turning_angle_std, factor * naive.turning_angle_std, rtol=1e-9)
+
+
+def _polyline(turns_deg, w=10.0, per=50, noise=0.0, seed=0):
+    """Dense points of N + 1 straight pieces of length w turning by turns_deg at the vertices."""
+    heading = np.concatenate([[0.0], np.cumsum(np.radians(turns_deg))])
+    corners = np.vstack([[0.0, 0.0], np.cumsum(w * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)])
+    pts = np.vstack([corners[i] + np.linspace(0, 1, per, endpoint=False)[:, None] * (corners[i + 1] - corners[i])
+                     for i in range(len(heading))] + [corners[-1:]])
+    return pts + np.random.default_rng(seed).normal(0, noise, pts.shape)
+
+
+def test_a_zigzag_crease_reports_no_circle():
+    """The central crease of a simulated N=5 l=60 w=10 t=0.3 state with holes turned by +77,
+    -78, +82, -78, +77 deg: folded by its transverse creases, not curved.  A circle through
+    it (R = 104.5 mm there) means nothing: R, curvature and R_vertex null, a warning, the
+    turning angles and Eq. 1 (a plain sum) still reported."""
+    turns = [77.0, -78.0, 82.0, -78.0, 77.0]
+    m = measure_crease(_polyline(turns, noise=0.01), N=5, w=10.0)
+    assert m and m.zigzag
+    assert np.allclose(np.degrees(m.turning_angles) * np.sign(m.turning_angles[0]), turns, atol=0.5)
+    d = m.to_dict("mm")
+    assert d["crease_zigzag"] is True
+    assert d["R_mm"] is None and d["curvature_per_mm"] is None and d["R_vertex_mm"] is None
+    assert d["R_mm_ci95"] is None and d["kappa_discrete_per_mm"] is not None
+    assert any("zig-zags" in x for x in m.warnings)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_curved_and_straight_creases_are_not_zigzags(seed):
+    """No false alarm: an arch whose vertices all turn by 6 deg (noise 0.01 mm in 3D), one of
+    1 and 6 deg turns, and a straight crease whose noisy turning angles take both signs
+    within their errors."""
+    c = _crease3d(seed=seed, noise=0.01)
+    m = measure_crease(c.points, N=c.N, w=c.w, towards=c.towards)
+    assert m and not m.zigzag and m.to_dict()["R_mm"] > 0
+    m = measure_crease(_polyline([6.0, 1.0, 6.0, 1.0, 6.0], noise=0.01, seed=seed), N=5, w=10.0)
+    assert m and not m.zigzag
+    straight = kinked_crease(9, 20.0, 0.0, noise=0.02, rng=np.random.default_rng(seed))
+    m = measure_crease(straight.points, N=9, w=20.0, towards=[0, -1])
+    assert m and not m.zigzag and m.to_dict()["crease_zigzag"] is False
