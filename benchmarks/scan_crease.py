@@ -11,7 +11,7 @@ Two generators (``scan.synthetic``):
 
 For every scan: ``analyze-scan`` run in-process (default flags, with N, w and l), exit
 code, R / R_true - 1, and the distance of each returned crease point to the true crease
-(median, 95th percentile, max).  Refusals (exit 3) are counted, never scored.
+(median, 95th percentile, max).  Refusals (exit 3, or R null) are counted, never scored.
 
     python benchmarks/scan_crease.py [--seeds 10]
 
@@ -84,6 +84,9 @@ def score(code, r, truth_pts, R_true, dt):
     if code != 0:
         row["error"] = r.get("error")
         return row
+    if r.get("R_mm") is None:  # straight within its uncertainty, or a zig-zag: no R to score
+        row["error"] = "R null: " + "; ".join(r.get("warnings", []))[:300]
+        return row
     d = cKDTree(truth_pts).query(np.asarray(r["crease_points"]))[0]
     row.update(R_rel=r["R_mm"] / R_true - 1, d_median=float(np.median(d)),
                d_p95=float(np.percentile(d, 95)), d_max=float(d.max()))
@@ -91,7 +94,7 @@ def score(code, r, truth_pts, R_true, dt):
 
 
 def summary(rows):
-    ok = [r for r in rows if r["exit"] == 0]
+    ok = [r for r in rows if "R_rel" in r]  # exit 0 with an R (R null counts as refused)
     if not ok:
         return {"n": len(rows), "refused": len(rows)}
     R = np.abs([r["R_rel"] for r in ok])
@@ -135,7 +138,7 @@ def main_(argv=None):
     (OUT / "scan_crease.json").write_text(json.dumps(results, indent=1))
     lines = ["# analyze-scan: crease and R on generated scans", "",
              "`python benchmarks/scan_crease.py` (this file is its output). Per set: scans analysed "
-             "(refused = exit 3, not scored), |R/R_true - 1| median and max, how many within 2%, "
+             "(refused = exit 3 or R null, not scored), |R/R_true - 1| median and max, how many within 2%, "
              "distance of the crease points to the true crease (median over scans of the median, "
              "of the 95th percentile and of the max; the worst max), how many scans have every "
              "point within 0.3 mm, and the median wall time of one analyze-scan run.", "",
