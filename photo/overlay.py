@@ -44,11 +44,14 @@ def overlay_image(grey: np.ndarray, analysis) -> np.ndarray:
     if tr is not None and tr.success:
         cv2.polylines(img, [pts(tr.points)], False, (0, 220, 0), th, cv2.LINE_AA, shift=sh)
     if m is not None and m.success:
-        C = circle_points(m.fit, m.points_2d, margin=0.25)
-        cv2.polylines(img, [pts(C)], False, (220, 0, 220), th, cv2.LINE_AA, shift=sh)
+        if not m.zigzag:  # a zig-zag crease has no circle to draw
+            C = circle_points(m.fit, m.points_2d, margin=0.25)
+            cv2.polylines(img, [pts(C)], False, (220, 0, 220), th, cv2.LINE_AA, shift=sh)
         for v in m.vertices_2d:
             cv2.circle(img, tuple(np.round(v * s).astype(int)), 4 * th, (0, 0, 255), th, cv2.LINE_AA)
-        if math.isfinite(m.R):
+        if m.zigzag:
+            txt = "zig-zag crease: no R"
+        elif math.isfinite(m.R):
             txt = f"R = {m.R:.1f} px"
             if analysis.px_per_mm:
                 lo, hi = m.R_ci95

@@ -470,8 +470,9 @@ def _write_outputs(res, result: dict, out) -> None:
     H = mean_curvature(x, X, faces, res.mesh.inside[source])
     out.write_bytes("state.ply", ply_bytes(x, faces, H))
     out.write_result("result.json", result)
-    title = (f"N={res.pattern.N} l={res.pattern.l:g} w={res.pattern.w:g} mm  R="
-             f"{result['R_mm'] if result['R_mm'] is None else round(result['R_mm'], 2)} mm")
+    R_txt = (f"R={round(result['R_mm'], 2)} mm" if result["R_mm"] is not None
+             else "zig-zag crease: no R" if result.get("crease_zigzag") else "R: none (see warnings)")
+    title = f"N={res.pattern.N} l={res.pattern.l:g} w={res.pattern.w:g} mm  {R_txt}"
     out.write_with("shape.png", lambda path: write_shape_png(path, x, faces, H, title))
     try:
         out.write_with("state.vtu", lambda path: write_vtu(path, x, faces, H))

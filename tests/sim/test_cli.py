@@ -421,3 +421,26 @@ def test_medium_with_holes_starts_from_medium_without_holes(capsys):
     assert d["mesh_sequencing"] is not None and d["mesh_sequencing"]["fallback"] is False
     flat = simulate(Pattern.from_mm_deg(3, 12.0, 10.0, 0.3), "medium", half=True, holes=True, mirror_check=False)
     assert d["R_mm"] == pytest.approx(measure_R(flat)[0].R, rel=1e-5)
+
+
+def test_a_zigzag_state_reports_no_R_and_no_regime():
+    """N=5 l=60 w=10 t=0.3 with holes, h_min = r/4.5, h_max = w/3, folded from flat: the
+    central crease zig-zags (measured 2026-12-14: vertices +77, -78, +82, -78, +77 deg; the
+    lower-energy state on this mesh and on the r/3 one, where the protocol stops in a curved
+    metastable state).  A circle through it gave "R = 104.5 mm" until then; now R, the
+    curvature and the regime are null and a warning says why (~20-40 s)."""
+    from accordion.pattern import Pattern
+    from sim.cli import summarize
+    from sim.simulate import simulate
+
+    p = Pattern(N=5, l=60.0, w=10.0, t=0.3)
+    res = simulate(p, holes=True, sizes=(p.hole_radius / 4.5, p.w / 3), half=True, mirror_check=False)
+    assert res.success
+    s = summarize(res, "sizes")
+    th = np.asarray(s["turning_angles_deg"])
+    assert len(th) == 5 and np.all(np.abs(th) > 30) and np.all(np.sign(th[1:]) == -np.sign(th[:-1]))
+    assert s["crease_zigzag"] is True
+    assert s["R_mm"] is None and s["curvature_per_mm"] is None and s["R_vertex_mm"] is None
+    assert s["regime"] is None and "zig-zags" in s["regime_evidence"]["basis"]
+    assert any("zig-zags" in w for w in s["warnings"])
+    json.dumps(s)  # JSON-ready
