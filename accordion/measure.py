@@ -17,7 +17,7 @@ import numpy as np
 
 from .circle import CircleFit, fit_circle
 from .plane import Plane, fit_plane
-from .polyline import Segmentation, detect_vertices, kappa_discrete
+from .polyline import Segmentation, detect_vertices, kappa_discrete, segmentation_from_breaks
 
 __all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile", "STRAIGHT_ARC_DEG", "ZIGZAG_SIGMAS"]
 
@@ -174,6 +174,7 @@ def measure_crease(
     detect: bool = True,
     seed: int = 0,
     correlation_length: float | None = None,
+    breaks=None,
 ) -> CreaseMeasurement:
     """Measure R, curvature, vertices and Eq. 1 on an ordered crease curve.
 
@@ -202,6 +203,10 @@ def measure_crease(
         points.  The curvature's standard error (and so both intervals) is widened by
         sqrt(n x correlation_length / length), at least 1; the turning angles' standard errors
         likewise.  Default: independent points.
+    breaks : (N+2,) int array-like, optional
+        Known straight pieces (index of each piece's first point, and n at the end), as a
+        simulation knows them from its vertices' rest positions: the vertices are then not
+        searched (:func:`accordion.polyline.segmentation_from_breaks`).
 
     Returns
     -------
@@ -269,7 +274,7 @@ def measure_crease(
     vfit = None
     if detect:
         try:
-            seg = detect_vertices(U, n_vertices=N)
+            seg = detect_vertices(U, n_vertices=N) if breaks is None else segmentation_from_breaks(U, breaks)
         except ValueError as exc:
             warnings.append(f"no vertices detected: {exc}")
         if seg is not None:

@@ -29,6 +29,7 @@ __all__ = [
     "resample",
     "turning_angles",
     "Segmentation",
+    "segmentation_from_breaks",
     "segment_polyline",
     "tls_line",
     "detect_vertices",
@@ -332,7 +333,35 @@ def segment_polyline(
         starts.append(i)
         j = i - 1
     starts = starts[::-1]
-    breaks = np.array([*starts, n])
+    return segmentation_from_breaks(P, np.array([*starts, n]), trim=trim, rss_by_count=rss_by_count)
+
+
+def segmentation_from_breaks(points: np.ndarray, breaks, *, trim: float = 0.1,
+                             rss_by_count: np.ndarray | None = None) -> Segmentation:
+    """The straight pieces, kinks and turning angles of a polyline whose pieces are known.
+
+    Parameters
+    ----------
+    points : (n, 2) float ndarray
+    breaks : (k+1,) int array-like
+        Index of the first point of each piece, and n at the end (increasing; each piece
+        at least 3 points).  :func:`segment_polyline` finds them; a simulation knows them
+        (its vertices' rest positions).
+    trim : float
+        As in :func:`segment_polyline`.
+    rss_by_count : ndarray, optional
+        Stored on the result (default: the one residual of these k pieces).
+
+    Returns
+    -------
+    Segmentation
+    """
+    P = np.asarray(points, dtype=float)
+    breaks = np.asarray(breaks, dtype=np.int64)
+    n = P.shape[0]
+    if (P.ndim != 2 or P.shape[1] != 2 or breaks.ndim != 1 or len(breaks) < 2 or breaks[0] != 0
+            or breaks[-1] != n or np.any(np.diff(breaks) < 3)):
+        raise ValueError(f"breaks must run from 0 to {n} with pieces of at least 3 points, got {breaks.tolist()}")
     origins, dirs, sig_theta = [], [], []
     rss = 0.0
     for a, b in zip(breaks[:-1], breaks[1:], strict=True):
@@ -376,7 +405,7 @@ def segment_polyline(
         turning_angles=theta,
         turning_angle_std=theta_std,
         rss=rss,
-        rss_by_count=rss_by_count,
+        rss_by_count=np.array([rss]) if rss_by_count is None else rss_by_count,
     )
 
 

@@ -83,7 +83,17 @@ def measure_R(result):
     # The crease is straight between mesh nodes: measure it densely sampled (the paper's
     # R), not on the nodes alone (on a coarse mesh those are the vertices: R_vertex).
     per = max(1, int(np.ceil(20 * (result.pattern.N + 1) / max(len(pts) - 1, 1))))  # ~20 per face width
-    m = measure_crease(densify(pts, per), N=result.pattern.N, w=result.pattern.w, towards=towards)
+    # The vertices are where the transverse creases cross (rest y = k w), not searched: on
+    # a sheet whose faces bend next to the crease the best N + 1 lines need not break there
+    # (N=5 l=45 w=10 t=0.3 with holes, a symmetric state: found turning 7.9, 5.1, 5.5, 5.9,
+    # 11.2 deg at vertices 21.7 ... -19.3 mm from the middle instead of +-19, +-9.5, 0).
+    p = result.pattern
+    on = np.abs(X[:, 0]) < 1e-9
+    y = np.sort(X[np.flatnonzero(on & result.mesh.in_faces[source]), 1])
+    Y = densify(y[:, None], per)[:, 0]
+    breaks = np.concatenate([[0], np.searchsorted(Y, p.w * np.arange(1, p.N + 1)), [len(Y)]])
+    m = measure_crease(densify(pts, per), N=p.N, w=p.w, towards=towards,
+                       breaks=breaks if np.all(np.diff(breaks) >= 3) else None)
     return m, pts
 
 

@@ -107,3 +107,40 @@ def test_even_sampling_weights_every_length_alike():
     centroid = (10 * np.array([5.0, 0.0]) + 20 * np.array([10.0, 10.0])) / 30
     assert np.allclose(E.mean(axis=0), centroid, atol=0.05)  # discretisation: ~step / 2
     assert np.linalg.norm(P.mean(axis=0) - centroid) > 3.0
+
+
+def test_known_breaks_give_the_search_result_and_bad_ones_are_refused():
+    from accordion.polyline import segmentation_from_breaks
+
+    c = kinked_crease(7, 12.0, math.radians(8.0), noise=0.01, rng=np.random.default_rng(2))
+    found = segment_polyline(c.points, 8)
+    known = segmentation_from_breaks(found.points, found.breaks)
+    np.testing.assert_allclose(known.turning_angles, found.turning_angles, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(known.vertices, found.vertices, rtol=0, atol=1e-12)
+    for bad in ([0, 5], [1, len(c.points)], [0, 2, len(c.points)], [0, 40, 30, len(c.points)]):
+        with pytest.raises(ValueError):
+            segmentation_from_breaks(c.points, bad)
+
+
+def test_known_breaks_place_the_kinks_where_bent_pieces_mislead_the_search():
+    """Six pieces that each bow by 0.4 mm (faces bending next to the crease) and turn by 3 deg
+    at their kinks, mirror-symmetric: with the breaks known the turning angles come out
+    symmetric, 3 deg, and the kinks where they are (the free search of six lines on this
+    curve finds 1.5, 3.3, 3.0, 3.0, 3.9 deg, measured 2026-12-14)."""
+    from accordion.polyline import segmentation_from_breaks
+
+    per, w, bow = 60, 10.0, 0.4
+    heading = np.radians(3.0) * (np.arange(6) - 2.5)
+    corners = np.vstack([[0.0, 0.0], np.cumsum(w * np.column_stack([np.cos(heading), np.sin(heading)]), axis=0)])
+    pts = []
+    t = ((np.arange(per) + 0.5) / per)[:, None]  # the same samples on every piece: a symmetric curve
+    for i in range(6):
+        d = corners[i + 1] - corners[i]
+        nrm = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+        pts.append(corners[i] + t * d + bow * 4 * t * (1 - t) * nrm)
+    P = np.vstack(pts)
+    seg = segmentation_from_breaks(P, [*range(0, 6 * per, per), len(P)])
+    np.testing.assert_allclose(seg.turning_angles, seg.turning_angles[::-1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.degrees(seg.turning_angles), 3.0, rtol=0, atol=0.01)
+    # each kink lies within the bow of its true corner
+    assert np.max(np.linalg.norm(seg.vertices - corners[1:-1], axis=1)) < 2 * bow

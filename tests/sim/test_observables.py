@@ -69,3 +69,24 @@ def test_twist_and_regime_do_not_depend_on_which_mirror_image_is_reached():
     c1 = classify_regime(x, X, p, t1)["twist_contrast"]
     c2 = classify_regime(xm, X, p, t2)["twist_contrast"]
     assert c1 == pytest.approx(c2, rel=1e-12)
+
+
+def test_a_symmetric_state_turns_symmetrically_at_its_vertices():
+    """The half model's state is mirror-symmetric, so are its turning angles when the
+    vertices are taken where the transverse creases cross (rest y = k w).  N=5 l=45 w=10
+    t=0.3 with holes, whose faces bend next to the crease: searched, the six lines broke at
+    21.7, 15.0, 3.9, -5.2, -19.3 mm from the middle and turned 7.9, 5.1, 5.5, 5.9, 11.2 deg
+    (measured 2026-12-14); known, 10.3, 4.0, 6.2, 4.0, 10.3 (~12 s)."""
+    from accordion.pattern import Pattern
+    from sim.observables import measure_R
+    from sim.simulate import simulate
+
+    p = Pattern(N=5, l=45.0, w=10.0, t=0.3)
+    res = simulate(p, holes=True, sizes=(p.hole_radius / 4.5, p.w / 3), half=True, mirror_check=False)
+    assert res.success
+    m, _ = measure_R(res)
+    th = np.degrees(m.turning_angles)
+    assert len(th) == 5 and np.all(th > 0) and not m.zigzag
+    np.testing.assert_allclose(th, th[::-1], rtol=0, atol=1e-6)
+    v = m.segmentation.vertices  # kinks about w apart along the chord, symmetric about the middle
+    np.testing.assert_allclose(np.linalg.norm(np.diff(v, axis=0), axis=1), p.w, rtol=0.1)
