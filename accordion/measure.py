@@ -203,10 +203,10 @@ def measure_crease(
         points.  The curvature's standard error (and so both intervals) is widened by
         sqrt(n x correlation_length / length), at least 1; the turning angles' standard errors
         likewise.  Default: independent points.
-    breaks : (N+2,) int array-like, optional
-        Known straight pieces (index of each piece's first point, and n at the end), as a
-        simulation knows them from its vertices' rest positions: the vertices are then not
-        searched (:func:`accordion.polyline.segmentation_from_breaks`).
+    breaks : (N+2,) or (N+1, 2) int array-like, optional
+        Known straight pieces (index of each piece's first point and n at the end, or each
+        piece's [start, stop)), as a simulation knows them from its vertices' rest positions:
+        the vertices are then not searched (:func:`accordion.polyline.segmentation_from_breaks`).
 
     Returns
     -------

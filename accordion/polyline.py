@@ -343,10 +343,12 @@ def segmentation_from_breaks(points: np.ndarray, breaks, *, trim: float = 0.1,
     Parameters
     ----------
     points : (n, 2) float ndarray
-    breaks : (k+1,) int array-like
+    breaks : (k+1,) int array-like, or (k, 2)
         Index of the first point of each piece, and n at the end (increasing; each piece
         at least 3 points).  :func:`segment_polyline` finds them; a simulation knows them
-        (its vertices' rest positions).
+        (its vertices' rest positions).  Or each piece's [start, stop) indices, increasing
+        and covering 0 to n, where neighbours may share a point (a node at a kink, which
+        belongs to both lines: with contiguous pieces it would tip one of them).
     trim : float
         As in :func:`segment_polyline`.
     rss_by_count : ndarray, optional
@@ -359,12 +361,15 @@ def segmentation_from_breaks(points: np.ndarray, breaks, *, trim: float = 0.1,
     P = np.asarray(points, dtype=float)
     breaks = np.asarray(breaks, dtype=np.int64)
     n = P.shape[0]
-    if (P.ndim != 2 or P.shape[1] != 2 or breaks.ndim != 1 or len(breaks) < 2 or breaks[0] != 0
-            or breaks[-1] != n or np.any(np.diff(breaks) < 3)):
+    pieces = breaks if breaks.ndim == 2 else np.column_stack([breaks[:-1], breaks[1:]]) if breaks.ndim == 1 else None
+    if (P.ndim != 2 or P.shape[1] != 2 or pieces is None or pieces.shape[1:] != (2,) or len(pieces) < 1
+            or pieces[0, 0] != 0 or pieces[-1, 1] != n or np.any(pieces[:, 1] - pieces[:, 0] < 3)
+            or np.any(np.diff(pieces, axis=0) <= 0) or np.any(pieces[1:, 0] > pieces[:-1, 1])):
         raise ValueError(f"breaks must run from 0 to {n} with pieces of at least 3 points, got {breaks.tolist()}")
+    breaks = np.append(pieces[:, 0], n)
     origins, dirs, sig_theta = [], [], []
     rss = 0.0
-    for a, b in zip(breaks[:-1], breaks[1:], strict=True):
+    for a, b in pieces:
         Q = P[a:b]
         cut = int(trim * len(Q))
         Qt = Q[cut: len(Q) - cut] if len(Q) - 2 * cut >= 3 else Q

@@ -91,9 +91,16 @@ def measure_R(result):
     on = np.abs(X[:, 0]) < 1e-9
     y = np.sort(X[np.flatnonzero(on & result.mesh.in_faces[source]), 1])
     Y = densify(y[:, None], per)[:, 0]
-    breaks = np.concatenate([[0], np.searchsorted(Y, p.w * np.arange(1, p.N + 1)), [len(Y)]])
-    m = measure_crease(densify(pts, per), N=p.N, w=p.w, towards=towards,
-                       breaks=breaks if np.all(np.diff(breaks) >= 3) else None)
+    # piece k: rest k w <= y <= (k+1) w (a node at a vertex, on a mesh without holes, in both);
+    # the tolerance keeps a mirrored node a rounding off its vertex in both too (a symmetric state
+    # measures symmetrically)
+    tol = 1e-9 * p.w
+    k = np.arange(p.N + 1)
+    pieces = np.column_stack([np.searchsorted(Y, k * p.w - tol, "left"),
+                              np.searchsorted(Y, (k + 1) * p.w + tol, "right")])
+    pieces[0, 0], pieces[-1, 1] = 0, len(Y)
+    ok = np.all(pieces[:, 1] - pieces[:, 0] >= 3)
+    m = measure_crease(densify(pts, per), N=p.N, w=p.w, towards=towards, breaks=pieces if ok else None)
     return m, pts
 
 

@@ -117,9 +117,14 @@ def test_known_breaks_give_the_search_result_and_bad_ones_are_refused():
     known = segmentation_from_breaks(found.points, found.breaks)
     np.testing.assert_allclose(known.turning_angles, found.turning_angles, rtol=0, atol=1e-12)
     np.testing.assert_allclose(known.vertices, found.vertices, rtol=0, atol=1e-12)
-    for bad in ([0, 5], [1, len(c.points)], [0, 2, len(c.points)], [0, 40, 30, len(c.points)]):
+    n = len(c.points)
+    for bad in ([0, 5], [1, n], [0, 2, n], [0, 40, 30, n], [[0, 40], [45, n]], [[0, 40], [30, 35], [36, n]]):
         with pytest.raises(ValueError):
             segmentation_from_breaks(c.points, bad)
+    # pieces as [start, stop) pairs, neighbours sharing the point at a kink
+    b = found.breaks
+    shared = segmentation_from_breaks(found.points, np.column_stack([b[:-1], np.append(b[1:-1] + 1, b[-1])]))
+    np.testing.assert_allclose(shared.turning_angles, found.turning_angles, rtol=0, atol=math.radians(0.2))
 
 
 def test_known_breaks_place_the_kinks_where_bent_pieces_mislead_the_search():

@@ -76,7 +76,7 @@ def test_a_symmetric_state_turns_symmetrically_at_its_vertices():
     vertices are taken where the transverse creases cross (rest y = k w).  N=5 l=45 w=10
     t=0.3 with holes, whose faces bend next to the crease: searched, the six lines broke at
     21.7, 15.0, 3.9, -5.2, -19.3 mm from the middle and turned 7.9, 5.1, 5.5, 5.9, 11.2 deg
-    (measured 2026-12-14); known, 10.3, 4.0, 6.2, 4.0, 10.3 (~12 s)."""
+    (measured 2026-12-14); known, 10.3, 4.0, 6.2, 4.0, 10.3 (~12-40 s)."""
     from accordion.pattern import Pattern
     from sim.observables import measure_R
     from sim.simulate import simulate
@@ -90,3 +90,8 @@ def test_a_symmetric_state_turns_symmetrically_at_its_vertices():
     np.testing.assert_allclose(th, th[::-1], rtol=0, atol=1e-6)
     v = m.segmentation.vertices  # kinks about w apart along the chord, symmetric about the middle
     np.testing.assert_allclose(np.linalg.norm(np.diff(v, axis=0), axis=1), p.w, rtol=0.1)
+    # without holes a node sits at each vertex and belongs to both of its pieces
+    q = Pattern(N=5, l=30.0, w=10.0, t=0.3)
+    th = np.degrees(measure_R(simulate(q, h_mm=q.w / 1.5, half=True, mirror_check=False))[0].turning_angles)
+    assert len(th) == 5 and np.all(th > 0)
+    np.testing.assert_allclose(th, th[::-1], rtol=0, atol=1e-6)
