@@ -68,15 +68,21 @@ def central_crease(x: np.ndarray, X: np.ndarray, used: np.ndarray | None = None)
     """Equilibrium central-crease nodes (rest x = 0), ordered by rest y; (k, 3) mm.
 
     ``used`` (bool per node) leaves out grid nodes inside holes."""
+    return x[_crease_nodes(X, used)]
+
+
+def _crease_nodes(X: np.ndarray, used: np.ndarray | None = None) -> np.ndarray:
+    """Indices of the central-crease nodes (rest x = 0), ordered by rest y."""
     on = np.abs(X[:, 0]) < 1e-9
     idx = np.flatnonzero(on if used is None else on & used)
-    return x[idx[np.argsort(X[idx, 1])]]
+    return idx[np.argsort(X[idx, 1])]
 
 
 def measure_R(result):
     """CreaseMeasurement of the central crease (accordion.measure) and the points used."""
     x, X, _, source = full_sheet(result)
-    pts = central_crease(x, X, result.mesh.in_faces[source])
+    nodes = _crease_nodes(X, result.mesh.in_faces[source])
+    pts = x[nodes]
     l = result.pattern.l
     edges = (np.abs(np.abs(X[:, 0]) - l) < 1e-9)
     towards = x[edges].mean(axis=0) - pts.mean(axis=0)
@@ -88,9 +94,7 @@ def measure_R(result):
     # (N=5 l=45 w=10 t=0.3 with holes, a symmetric state: found turning 7.9, 5.1, 5.5, 5.9,
     # 11.2 deg at vertices 21.7 ... -19.3 mm from the middle instead of +-19, +-9.5, 0).
     p = result.pattern
-    on = np.abs(X[:, 0]) < 1e-9
-    y = np.sort(X[np.flatnonzero(on & result.mesh.in_faces[source]), 1])
-    Y = densify(y[:, None], per)[:, 0]
+    Y = densify(X[nodes, 1:2], per)[:, 0]
     # piece k: rest k w <= y <= (k+1) w (a node at a vertex, on a mesh without holes, in both);
     # the tolerance keeps a mirrored node a rounding off its vertex in both too (a symmetric state
     # measures symmetrically)
