@@ -321,7 +321,8 @@ def measure_crease(
 
 def _zigzag(theta, theta_std) -> bool:
     """Turning angles (radians) of which one turns against the others' sense by more than
-    ``ZIGZAG_SIGMAS`` of its standard errors and more than their mean (``CreaseMeasurement.zigzag``)."""
+    ``ZIGZAG_SIGMAS`` of its standard errors, more than their mean and more than rounding
+    (``STRAIGHT_ARC_DEG``) (``CreaseMeasurement.zigzag``)."""
     th = np.asarray(theta, float)
     if th.size < 2:
         return False
@@ -329,7 +330,9 @@ def _zigzag(theta, theta_std) -> bool:
     sd = sd if sd.shape == th.shape else np.zeros_like(th)
     mean = float(th.mean())
     against = -np.sign(mean) * th if mean != 0 else np.abs(th)
-    return bool(np.any((against > ZIGZAG_SIGMAS * sd) & (against > abs(mean))))
+    # rounding-level angles (a flat sheet's exact lines: sd = 0) are no turn at all
+    floor = math.radians(STRAIGHT_ARC_DEG)
+    return bool(np.any((against > ZIGZAG_SIGMAS * sd) & (against > abs(mean)) & (against > floor)))
 
 
 def curvature_profile(

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -152,3 +153,6 @@ def test_curved_and_straight_creases_are_not_zigzags(seed):
     straight = kinked_crease(9, 20.0, 0.0, noise=0.02, rng=np.random.default_rng(seed))
     m = measure_crease(straight.points, N=9, w=20.0, towards=[0, -1])
     assert m and not m.zigzag and m.to_dict()["crease_zigzag"] is False
+    # a flat simulated sheet: rounding-level angles of both signs with zero errors (exact lines)
+    flat = dataclasses.replace(m, turning_angles=np.array([1e-16, -3e-16, 2e-16]), turning_angle_std=np.zeros(3))
+    assert not flat.zigzag and flat.to_dict()["curvature_per_mm"] is not None
