@@ -24,7 +24,8 @@ __all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile", "STRAIGHT
 #: Below this subtended angle a crease is straight (rounding-level curvature).
 STRAIGHT_ARC_DEG = 1e-6
 #: A crease zig-zags (is no arc) when a turning angle against the others' sense is larger than
-#: this many of its standard errors and than the mean turning angle (:attr:`CreaseMeasurement.zigzag`).
+#: this many of its standard errors, than the mean turning angle and than rounding
+#: (``STRAIGHT_ARC_DEG``) (:attr:`CreaseMeasurement.zigzag`).
 ZIGZAG_SIGMAS = 3.0
 
 
@@ -97,8 +98,8 @@ class CreaseMeasurement:
     @property
     def zigzag(self) -> bool:
         """True when the crease zig-zags instead of curving: some vertex turns against the
-        sense of the others by more than ``ZIGZAG_SIGMAS`` standard errors and by more than
-        the mean turning angle.
+        sense of the others by more than ``ZIGZAG_SIGMAS`` standard errors, by more than
+        the mean turning angle and by more than rounding (``STRAIGHT_ARC_DEG``).
 
         A curved accordion's vertices all turn the same way (the paper's dtheta_i, a few
         degrees each); a sheet whose transverse creases fold the central crease itself (seen
