@@ -240,7 +240,9 @@ def tls_line(Q: np.ndarray):
     d = Vt[0]
     if np.dot(Q[-1] - Q[0], d) < 0:
         d = -d
-    rss = float(s[1] ** 2) if s.size > 1 else 0.0
+    # the squared distances to the line: every singular value but the first (in 3D both
+    # directions across the line; the second alone left out the third's share)
+    rss = float(np.sum(s[1:] ** 2))
     return c, d, rss
 
 

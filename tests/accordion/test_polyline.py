@@ -149,3 +149,28 @@ def test_known_breaks_place_the_kinks_where_bent_pieces_mislead_the_search():
     np.testing.assert_allclose(np.degrees(seg.turning_angles), 3.0, rtol=0, atol=0.01)
     # each kink lies within the bow of its true corner
     assert np.max(np.linalg.norm(seg.vertices - corners[1:-1], axis=1)) < 2 * bow
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_tls_line_residual_is_the_sum_of_squared_distances(dim):
+    """Points off a known line by known perpendicular offsets (zero-mean in each direction
+    across it, orthogonal to the position along it, so the line stays the TLS line): the
+    residual is the sum of their squared distances - in 3D both directions across the line
+    count (the second singular value alone gave the first direction's share only)."""
+    from accordion.polyline import tls_line
+
+    rng = np.random.default_rng(3)
+    n = 41
+    u = np.linspace(-5.0, 5.0, n)
+    basis = np.linalg.qr(rng.normal(size=(dim, dim)))[0]
+    d, across = basis[:, 0], basis[:, 1:]
+    off = rng.normal(scale=0.05, size=(n, dim - 1))
+    # make the offsets exactly zero-mean and uncorrelated with u
+    X = np.column_stack([np.ones(n), u])
+    off -= X @ np.linalg.lstsq(X, off, rcond=None)[0]
+    c0 = np.array([1.0, -2.0, 0.5][:dim])
+    Q = c0 + np.outer(u, d) + off @ across.T
+    c, dd, rss = tls_line(Q)
+    assert rss == pytest.approx(float(np.sum(off**2)), rel=1e-9)
+    assert abs(dd @ d) == pytest.approx(1.0, abs=1e-6)
+    assert np.allclose(c, c0, atol=1e-12)
