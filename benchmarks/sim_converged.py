@@ -5,6 +5,7 @@ creases a fraction of the hole radius (tests/sim/test_convergence.py, sim_conver
     .venv/bin/python benchmarks/sim_converged.py thickness_faces  # the same with h_max = w/24, w/36
     .venv/bin/python benchmarks/sim_converged.py scaling          # t = 0.3 mm, N=5, l x w grid
     .venv/bin/python benchmarks/sim_converged.py scaling_faces    # the same with h_max = w/12, w/24 (w/36)
+    .venv/bin/python benchmarks/sim_converged.py scaling_t0.1     # t = 0.1 mm, h_min = r/3, h_max = w/12
 
 "thickness" and "scaling" keep the faces' largest element at w/3, which (measured 2026-12-14,
 sim_convergence.py --faces) leaves R 11-12% high on N=3 l=12 w=10: they are converged in the
@@ -63,6 +64,9 @@ PARTS = {
     "scaling": [(5, l, w, 0.3, 4.5, 3.0) for w, ls in _SCALING_LW for l in ls],
     "scaling_faces": [(5, l, w, 0.3, 4.5, d) for d in (12.0, 24.0, 36.0) for w, ls in _SCALING_LW for l in ls
                       if w / d >= Pattern(N=5, l=l, w=w, t=0.3).hole_radius / 4.5],
+    # the paper's thickness: creases at r/3 (medium's holes mesh), faces at w/12
+    "scaling_t0.1": [(5, l, w, 0.1, 3.0, 12.0) for w, ls in ((10.0, (15.0, 30.0, 45.0, 60.0)), (20.0, (30.0, 60.0)))
+                     for l in ls],
 }
 
 
