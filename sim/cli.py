@@ -453,8 +453,23 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
         "stages": res.stages,
         "time_linear_solver_s": res.t_solve,
         "time_assembly_s": res.t_eval,
-        "warnings": list(m.warnings) + ([] if m.success else [m.message]),
+        "stability": res.stability,
+        "warnings": list(m.warnings) + ([] if m.success else [m.message]) + _unchecked(res),
     })
+    return out
+
+
+def _unchecked(res) -> list[str]:
+    """Warnings for the stability checks that did not run (sim.simulate: above
+    ``max_dofs_stability`` DOFs): a state they did not test may be a saddle."""
+    out = []
+    if res.stability and res.stability.get("skipped"):
+        out.append(f"the state was not tested for negative curvature (a saddle) after every folding stage: "
+                   f"{res.stability['skipped']}")
+    if res.symmetry and res.symmetry.get("skipped"):
+        out.append(f"the half model's mirror symmetry was not tested in the full model: {res.symmetry['skipped']}; "
+                   "a state that breaks it (an instability antisymmetric about the middle transverse crease) is "
+                   "not excluded (--model full solves the whole sheet)")
     return out
 
 

@@ -68,9 +68,17 @@ class SimResult:
         stage (:func:`_mirror_check`): ``checked_stages``, ``broken`` and, when the symmetric
         path was a saddle and was left (then ``model`` and ``mesh`` are the full model's, from
         that stage on), the stage, the negative pivots and lowest eigenvalue of the full
-        Hessian there and the energies (N mm, whole sheet) of the symmetric and the new state.
+        Hessian there and the energies (N mm, whole sheet) of the symmetric and the new state;
+        ``last_check``: the stage, negative pivots (and, where there were some, the lowest
+        eigenvalue and the saddle threshold) of the last check; ``skipped``: why the check did
+        not run after a stage (the full model above ``max_dofs_stability``), absent when it
+        always ran.
     linear_solver : str
         Newton's sparse solver that ran ('pardiso', 'qdldl' or 'cholmod').
+    stability : dict or None
+        With ``check_stability``: ``checked_stages``, the stages after which the state was
+        tested for negative curvature (:func:`_escape_saddles`), and ``skipped``, why it was
+        not tested after some (the model above ``max_dofs_stability``), absent when it always was.
     """
 
     pattern: Pattern
@@ -90,6 +98,7 @@ class SimResult:
     symmetry: dict | None = None
     start: dict | None = None
     linear_solver: str = "qdldl"
+    stability: dict | None = None
 
     def __bool__(self) -> bool:
         return bool(self.success)
@@ -220,6 +229,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     solver = new_solver()  # one symbolic factorisation for the whole folding
     full = None  # the full model, built when a half model's state is checked against it
     symmetry = {"checked_stages": 0, "broken": False} if (mirror_check and model.is_half) else None
+    stability = {"checked_stages": 0} if check_stability else None
     for stage in stages:
         todo = [stage]
         depth = 0
@@ -238,17 +248,24 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                 break
             x = res.x.reshape(-1, 3)
             prev = target
-            if check_stability and model.n_dofs <= max_dofs_stability:
+            if check_stability and model.n_dofs > max_dofs_stability:
+                stability["skipped"] = f"{model.n_dofs} DOFs, more than max_dofs_stability = {max_dofs_stability}"
+            elif check_stability:
+                stability["checked_stages"] += 1
                 x, r2, esc = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline, solver)
                 escapes += esc
                 if r2 is not None:
                     nit += r2.nit
                     res = r2
-            if mirror_check and model.is_half and check_stability and 2 * model.n_dofs <= max_dofs_stability:
+            if mirror_check and model.is_half and check_stability and 2 * model.n_dofs > max_dofs_stability:
+                symmetry["skipped"] = (f"the full model (~{2 * model.n_dofs} DOFs) is larger than "
+                                       f"max_dofs_stability = {max_dofs_stability}")
+            elif mirror_check and model.is_half and check_stability:
                 full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
                 symmetry["checked_stages"] += 1
                 xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern),
                                              deadline, new_solver)
+                symmetry["last_check"] = info
                 if r2 is not None:  # the symmetric path is a saddle: fold on in the full model
                     symmetry.update(info)
                     model, mesh, x, res = full, full.mesh, r2.x.reshape(-1, 3), r2
@@ -282,7 +299,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     energy["total"] = factor * ev.energy
     return SimResult(pattern, mesh, model, np.asarray(x).reshape(-1, 3), bool(res.success), res.message,
                      nit, res.residual_norm, energy, stages_log, escapes, t_solve, t_eval,
-                     time.perf_counter() - t_start, symmetry, start_info, linear_solver)
+                     time.perf_counter() - t_start, symmetry, start_info, linear_solver, stability)
 
 
 #: holes meshes: the largest change of an edge's end-to-end vector per Newton step, as a

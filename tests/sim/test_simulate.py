@@ -43,7 +43,32 @@ def test_whole_sheet_from_half_model(pair):
 def test_stable_symmetric_state_stays_a_half_model(pair):
     _, half, _ = pair
     assert half.model.is_half
-    assert half.symmetry == {"checked_stages": 10, "broken": False}
+    assert half.symmetry["checked_stages"] == 10 and not half.symmetry["broken"]
+    assert half.symmetry["last_check"]["negative_pivots"] == 0 and "skipped" not in half.symmetry
+    assert half.stability == {"checked_stages": 10}
+
+
+def test_checks_too_large_to_run_are_recorded_and_warned(pair):
+    """Above ``max_dofs_stability`` the saddle test and the mirror check do not run (the
+    CLI's medium --holes on the paper's N=13 l=60 w=14.3: 24k DOFs in the half model, 48k in
+    the full one, whose symmetric state turned out a saddle, docs/sim.md): the result says
+    which was skipped and simulate-accordion warns, instead of an unchecked state passing for
+    a checked one."""
+    from sim.cli import _unchecked
+
+    p, half, _ = pair
+    n = half.model.n_dofs
+    only_saddles = simulate(p, h_mm=5.0, half=True, max_dofs_stability=n)  # the full model (2n) is too large
+    assert only_saddles.stability == {"checked_stages": 10}
+    assert only_saddles.symmetry["checked_stages"] == 0 and str(2 * n) in only_saddles.symmetry["skipped"]
+    (w,) = _unchecked(only_saddles)
+    assert "mirror symmetry was not tested" in w
+    neither = simulate(p, h_mm=5.0, half=True, max_dofs_stability=n - 1)
+    assert neither.stability["checked_stages"] == 0 and str(n) in neither.stability["skipped"]
+    assert len(_unchecked(neither)) == 2
+    assert _unchecked(half) == []
+    # the same equilibrium either way (this state is stable)
+    assert np.allclose(neither.x, half.x, atol=1e-9)
 
 
 def test_symmetric_saddle_is_left_in_the_full_model():
