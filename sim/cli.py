@@ -466,6 +466,11 @@ def _unchecked(res) -> list[str]:
     if res.stability and res.stability.get("skipped"):
         out.append(f"the state was not tested for negative curvature (a saddle) after every folding stage: "
                    f"{res.stability['skipped']}")
+    below = (res.stability or {}).get("final_below_threshold", 0)
+    if below > 0:
+        out.append(f"the final state is a saddle of the discrete model: {below} eigenvalue(s) of its Hessian "
+                   "below the saddle threshold, which the search after each stage (the eigenvalue nearest zero) "
+                   "did not reach; a state of lower energy exists nearby (docs/sim.md, 'Known limits')")
     if res.symmetry and res.symmetry.get("skipped"):
         out.append(f"the half model's mirror symmetry was not tested in the full model: {res.symmetry['skipped']}; "
                    "a state that breaks it (an instability antisymmetric about the middle transverse crease) is "

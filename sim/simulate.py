@@ -25,7 +25,7 @@ from .mesh import Mesh, _hinges, accordion_mesh
 from .newton import LINEAR_SOLVERS, LDLSolver, NewtonResult, newton, resolve_linear_solver
 from .protocol import folding_stages, substages
 
-__all__ = ["SimResult", "simulate", "make_model", "GTOL_REL"]
+__all__ = ["SimResult", "simulate", "make_model", "eigenvalues_below", "GTOL_REL"]
 
 log = logging.getLogger("creaselab.sim")
 
@@ -77,8 +77,11 @@ class SimResult:
         Newton's sparse solver that ran ('pardiso', 'qdldl' or 'cholmod').
     stability : dict or None
         With ``check_stability``: ``checked_stages``, the stages after which the state was
-        tested for negative curvature (:func:`_escape_saddles`), and ``skipped``, why it was
-        not tested after some (the model above ``max_dofs_stability``), absent when it always was.
+        tested for negative curvature (:func:`_escape_saddles`), ``skipped``, why it was
+        not tested after some (the model above ``max_dofs_stability``), absent when it always
+        was, and ``final_below_threshold``: how many eigenvalues of the final state's Hessian lie
+        below the saddle threshold (:func:`eigenvalues_below`; 0: a minimum up to that
+        tolerance; -1: not known; absent when the final state was not tested).
     """
 
     pattern: Pattern
@@ -293,6 +296,15 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         start_info["fallback"] = True
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
                                    elapsed=time.perf_counter() - t_start, start=start_info)
+    if stability is not None and res.success and model.n_dofs <= max_dofs_stability:
+        # the saddle search after each stage asks for the eigenvalue nearest zero, which is not
+        # the lowest where a soft positive mode lies nearer zero than a negative one: the
+        # inertia of H - threshold I counts every eigenvalue below the saddle threshold
+        # (measured 2026-12-14: the N=13 l=60 w=14.3 holes state after the mirror check, full
+        # model: eigenvalue nearest zero +3.3e-7 N/mm, yet 4 below -0.1, the lowest -0.314, a
+        # mode on a facet ridge of a face's elements; docs/sim.md)
+        stability["final_below_threshold"] = eigenvalues_below(
+            evaluate(model, x, 1.0, 1.0, order=2).hess, _saddle_threshold(model)[0], new_solver)
     ev = evaluate(model, x, 1.0, 1.0, order=0)
     factor = 2.0 if model.is_half else 1.0
     energy = {kk: factor * v for kk, v in ev.by_kind.items()}
@@ -337,6 +349,23 @@ def _max_step(mesh: Mesh, pattern: Pattern):
         return 1.0 if rel <= REL_STEP else REL_STEP / rel
 
     return cap
+
+
+def eigenvalues_below(H, threshold: float, new_solver=LDLSolver) -> int:
+    """How many eigenvalues of the symmetric matrix H lie below ``threshold``: the negative
+    pivots of the LDL^T factorisation of H - threshold I (Sylvester's law of inertia); -1
+    when the factorisation cannot tell.
+
+    Parameters
+    ----------
+    H : (n, n) sparse matrix
+    threshold : float
+        Same unit as H (N/mm for a Hessian of N mm in mm).
+    new_solver : class of :data:`sim.newton.LINEAR_SOLVERS`
+    """
+    import scipy.sparse as sp
+
+    return int(new_solver().negative_pivots((H - threshold * sp.identity(H.shape[0], format="csr")).tocsr()))
 
 
 def _saddle_threshold(model: Model) -> tuple[float, float]:

@@ -45,7 +45,7 @@ def test_stable_symmetric_state_stays_a_half_model(pair):
     assert half.model.is_half
     assert half.symmetry["checked_stages"] == 10 and not half.symmetry["broken"]
     assert half.symmetry["last_check"]["negative_pivots"] == 0 and "skipped" not in half.symmetry
-    assert half.stability == {"checked_stages": 10}
+    assert half.stability == {"checked_stages": 10, "final_below_threshold": 0}
 
 
 def test_checks_too_large_to_run_are_recorded_and_warned(pair):
@@ -59,14 +59,20 @@ def test_checks_too_large_to_run_are_recorded_and_warned(pair):
     p, half, _ = pair
     n = half.model.n_dofs
     only_saddles = simulate(p, h_mm=5.0, half=True, max_dofs_stability=n)  # the full model (2n) is too large
-    assert only_saddles.stability == {"checked_stages": 10}
+    assert only_saddles.stability == {"checked_stages": 10, "final_below_threshold": 0}
     assert only_saddles.symmetry["checked_stages"] == 0 and str(2 * n) in only_saddles.symmetry["skipped"]
     (w,) = _unchecked(only_saddles)
     assert "mirror symmetry was not tested" in w
     neither = simulate(p, h_mm=5.0, half=True, max_dofs_stability=n - 1)
     assert neither.stability["checked_stages"] == 0 and str(n) in neither.stability["skipped"]
+    assert "final_below_threshold" not in neither.stability
     assert len(_unchecked(neither)) == 2
     assert _unchecked(half) == []
+    import dataclasses
+
+    saddle = dataclasses.replace(half, stability={"checked_stages": 10, "final_below_threshold": 4})
+    (w,) = _unchecked(saddle)
+    assert "saddle" in w and "4 eigenvalue" in w
     # the same equilibrium either way (this state is stable)
     assert np.allclose(neither.x, half.x, atol=1e-9)
 
@@ -152,3 +158,25 @@ def test_stiffer_material_folds_to_the_same_shape(pair):
     assert res.success
     np.testing.assert_allclose(res.x, half.x, rtol=0, atol=1e-9 * p.l)
     assert res.energy["total"] == pytest.approx(7.0 * half.energy["total"], rel=1e-9)
+
+
+@pytest.mark.parametrize("solver", ["qdldl", "pardiso"])
+def test_eigenvalues_below_counts_by_inertia(solver):
+    """A symmetric matrix with known eigenvalues (a random orthogonal basis): the count below
+    each threshold is exact - including where a soft positive eigenvalue lies nearer zero than
+    the negative ones, which is what the search for the eigenvalue nearest zero missed (the
+    N=13 l=60 w=14.3 holes state: +3.3e-7 nearest zero, four below -0.1 N/mm)."""
+    import scipy.sparse as sp
+
+    from sim.newton import LINEAR_SOLVERS
+    from sim.simulate import eigenvalues_below
+
+    if solver == "pardiso":
+        pytest.importorskip("pypardiso")
+    rng = np.random.default_rng(5)
+    lam = np.concatenate([[-0.31, -0.2, -0.15, -0.12, 3.3e-7, 5.6e-7], np.linspace(1.0, 50.0, 34)])
+    Q = np.linalg.qr(rng.normal(size=(40, 40)))[0]
+    H = sp.csr_matrix((Q * lam) @ Q.T)
+    new = LINEAR_SOLVERS[solver]
+    for thr, want in ((0.0, 4), (-1.5e-5, 4), (-0.13, 3), (-0.25, 1), (-1.0, 0), (1e-6, 6), (10.0, 6 + 7)):
+        assert eigenvalues_below(H, thr, new) == want, thr
