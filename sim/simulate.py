@@ -394,9 +394,12 @@ def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline, solve=None
 
 
 def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
-    """Lowest eigenvalue (N/mm) and mode of the Hessian on the free DOFs.
+    """The Hessian's eigenvalue (N/mm) nearest a small negative shift, and its mode, on the
+    free DOFs - the lowest one only when no positive eigenvalue lies nearer zero than the
+    negative ones (a soft mode can hide a saddle: :func:`eigenvalues_below` counts them by
+    inertia, docs/sim.md "The saddle search can miss a saddle").
 
-    Shift-invert Lanczos about a small negative shift; returns (nan, None) if ARPACK fails.
+    Shift-invert Lanczos about that shift; returns (nan, None) if ARPACK fails.
     The start vector is seeded and the mode's sign fixed (its largest component positive):
     ARPACK's own random start made the saddle escape, and so the state reached, differ
     between runs (measured 2026-12-12: N=7 l=15 w=10 at h = w/1.5 ended as one or the other
