@@ -296,16 +296,16 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         start_info["fallback"] = True
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
                                    elapsed=time.perf_counter() - t_start, start=start_info)
-    if stability is not None and res.success and model.n_dofs <= max_dofs_stability:
+    test_final = stability is not None and res.success and model.n_dofs <= max_dofs_stability
+    ev = evaluate(model, x, 1.0, 1.0, order=2 if test_final else 0)
+    if test_final:
         # the saddle search after each stage asks for the eigenvalue nearest zero, which is not
         # the lowest where a soft positive mode lies nearer zero than a negative one: the
         # inertia of H - threshold I counts every eigenvalue below the saddle threshold
         # (measured 2026-12-14: the N=13 l=60 w=14.3 holes state after the mirror check, full
         # model: eigenvalue nearest zero +3.3e-7 N/mm, yet 4 below -0.1, the lowest -0.314, a
         # mode on a facet ridge of a face's elements; docs/sim.md)
-        stability["final_below_threshold"] = eigenvalues_below(
-            evaluate(model, x, 1.0, 1.0, order=2).hess, _saddle_threshold(model)[0], new_solver)
-    ev = evaluate(model, x, 1.0, 1.0, order=0)
+        stability["final_below_threshold"] = eigenvalues_below(ev.hess, _saddle_threshold(model)[0], new_solver)
     factor = 2.0 if model.is_half else 1.0
     energy = {kk: factor * v for kk, v in ev.by_kind.items()}
     energy["total"] = factor * ev.energy
