@@ -413,12 +413,17 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
     PARDISO): 3965 DOFs 0.36 / 0.09 / 0.13 s, 24281 DOFs (holes, r/3) 4.21 / 2.07 / 1.00 s,
     the same eigenvalue to 7 digits and the mode to 1e-10.
     """
+    H = evaluate(model, x, stage[0], stage[1], order=2).hess
+    return _eig_nearest(H, -1e-8 * float(np.mean(np.abs(H.diagonal()))), new_solver)
+
+
+def _eig_nearest(H, sigma: float, new_solver=None):
+    """Shift-invert Lanczos: the eigenpair of H nearest ``sigma`` (seeded start, the mode's
+    largest component positive); PARDISO's factorisation where ``new_solver`` has one, else
+    ARPACK's SuperLU.  (nan, None) if ARPACK fails."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    H = evaluate(model, x, stage[0], stage[1], order=2).hess
-    scale = float(np.mean(np.abs(H.diagonal())))
-    sigma = -1e-8 * scale
     v0 = np.random.default_rng(0).uniform(-1.0, 1.0, H.shape[0])
     opinv = None
     if new_solver is not None and hasattr(new_solver, "factorized"):
@@ -432,12 +437,79 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
     return float(vals[0]), v if v[np.argmax(np.abs(v))] > 0 else -v
 
 
+def saddle_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), threshold: float | None = None, new_solver=None):
+    """The lowest eigenvalue (N/mm) of the Hessian at ``x`` and its mode, when one lies below
+    ``threshold`` (default the saddle threshold -EIG_REL B / h_min^2): :func:`lowest_below`
+    on the model's Hessian at this stage.  Returns (eigenvalue, mode, number below)."""
+    if threshold is None:
+        threshold = _saddle_threshold(model)[0]
+    H = evaluate(model, x, stage[0], stage[1], order=2).hess
+    return lowest_below(H, threshold, new_solver)
+
+
+def lowest_below(H, threshold: float, new_solver=None):
+    """The lowest eigenpair of a sparse symmetric H when an eigenvalue lies below ``threshold`` < 0.
+
+    First the eigenvalues below ``threshold`` are counted by the inertia of H - threshold I
+    (:func:`eigenvalues_below`, one LDL^T factorisation): none, and H has none there -
+    returns (nan, None, 0) without an eigen-solve.  Otherwise the eigenvalue nearest zero
+    (:func:`lowest_mode`'s) is asked first, as before 2026-12-14, so that wherever that search
+    found the saddle the escape and the state reached keep their bits.  When it is not below
+    the threshold - a soft positive mode nearer zero hid the negative ones (measured on the
+    N=13 l=60 w=14.3 holes state: nearest +3.3e-7 N/mm while four eigenvalues lie below -0.1
+    N/mm; docs/sim.md "The saddle search can miss a saddle") - the lowest eigenvalue is
+    bracketed by bisection on the inertia (decades down from the threshold until none lies
+    below, then five geometric halvings: the bracket's ends within a factor 10^(1/32) =
+    1.075) and found by shift-invert Lanczos at 1.01 times the bracket's lower end, below
+    every eigenvalue, where the lowest is the one nearest the shift.  This is spectrum
+    slicing by Sylvester's law of inertia, as in Ericsson and Ruhe (1980), "The spectral
+    transformation Lanczos method", Math. Comp. 35.
+
+    Parameters
+    ----------
+    H : (n, n) sparse symmetric matrix, N/mm
+    threshold : float, N/mm, negative
+    new_solver : class of :data:`sim.newton.LINEAR_SOLVERS`, optional
+        Counts the inertia (default LDLSolver, QDLDL) and, with a ``factorized`` method
+        (PARDISO's), factors the shifted H for the Lanczos iterations.
+
+    Returns
+    -------
+    (eigenvalue, mode (n,) with its largest component positive, number of eigenvalues below
+    ``threshold``; -1 if the inertia could not be told, then the eigenvalue nearest zero
+    decides).  (nan, None, n) if ARPACK fails.
+    """
+    counter = new_solver or LDLSolver
+    n_below = eigenvalues_below(H, threshold, counter)
+    if n_below == 0:
+        return math.nan, None, 0
+    lam, v = _eig_nearest(H, -1e-8 * float(np.mean(np.abs(H.diagonal()))), new_solver)
+    if lam < threshold or v is None or n_below < 0:
+        return lam, v, n_below
+    hi = threshold  # at least one eigenvalue below hi
+    lo = 10.0 * hi
+    for _ in range(30):
+        if eigenvalues_below(H, lo, counter) == 0:
+            break
+        hi, lo = lo, 10.0 * lo
+    else:
+        return math.nan, None, n_below
+    for _ in range(5):
+        mid = -math.sqrt(lo * hi)
+        if eigenvalues_below(H, mid, counter) == 0:
+            lo = mid
+        else:
+            hi = mid
+    lam, v = _eig_nearest(H, 1.01 * lo, counter)
+    return lam, v, n_below
+
+
 def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=None, max_escapes=2):
     escapes = 0
     res = None
     threshold, hmin = _saddle_threshold(model)
     for _ in range(max_escapes):
-        lam, v = lowest_mode(model, x, stage, type(solver) if solver is not None else None)
+        lam, v, _n = saddle_mode(model, x, stage, threshold, type(solver) if solver is not None else None)
         if not (lam < threshold) or v is None:
             break
         log.info("  negative curvature (lowest eigenvalue %.3g N/mm): leaving the saddle", lam)
@@ -492,9 +564,10 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new
     info = {"stage": [float(stage[0]), float(stage[1])], "negative_pivots": n_neg}
     if n_neg == 0:
         return xf, info, None
-    lam, v = lowest_mode(full, xf, stage, new_solver)
     threshold, hmin = _saddle_threshold(full)
-    info.update({"lowest_eigenvalue_full_N_per_mm": lam, "threshold_N_per_mm": threshold})
+    lam, v, n_below = saddle_mode(full, xf, stage, threshold, new_solver)
+    info.update({"lowest_eigenvalue_full_N_per_mm": None if math.isnan(lam) else lam,
+                 "threshold_N_per_mm": threshold, "below_threshold": n_below})
     if not (lam < threshold) or v is None:
         return xf, info, None
     log.info("  stage %s: the symmetric state is a saddle of the whole sheet (lowest eigenvalue %.3g N/mm): "

@@ -4,6 +4,7 @@ the crease tracer can lose its way at the vertices; analyze-scan must then refus
 (exit 3) rather than print a wrong R."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,9 +13,24 @@ import trimesh
 from accordion.measure import measure_crease
 from accordion.pattern import Pattern
 from accordion.polyline import densify
-from compare.simulation import truth_state
+from compare.simulation import SimShape, truth_state
 from scan.cli import main
 from scan.synthetic import scan_of_state
+
+DATA = Path(__file__).with_name("data")
+
+
+def stored_state(name: str) -> SimShape:
+    """A simulated state kept as a file (tests/scan/data/state_*.npz: the whole sheet's
+    vertices and faces, its flat-sheet positions and central crease, mm), for a regression
+    test whose surface must not move when the simulator does.  Made 2026-12-14 with the code
+    of 7d199c4 (`compare.simulation.truth_state(..., "medium", h_mm=w / 1.5)`), the last
+    before the saddle search was fixed (docs/sim.md "The saddle search can miss a saddle"):
+    its states are stable equilibria (no eigenvalue below the saddle threshold) reached along
+    a path that stayed on saddles the search had missed; the fixed search reaches others."""
+    z = np.load(DATA / f"state_{name}.npz")
+    return SimShape({"crease_points": z["crease"].tolist(), "R_mm": float(z["R_mm"])}, z["vertices"],
+                    z["faces"].astype(np.int64), None, z["rest_vertices"])
 
 
 def scene_distance(V, F, points):
@@ -127,9 +143,9 @@ def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_pa
 
 @pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states a few crease points next to "
                    "the junctions and the sheet's ends still stray beyond 0.3 mm (benchmarks/results/scan_crease.md, "
-                   "2026-12-13: within 0.3 mm on 8/10 scans of this state, worst 0.36 mm; 8/10 of the N=7 w=10 "
-                   "state, worst 0.38 mm; 0/7 of the N=9 l=40 w=12 state, worst 1.41 mm; 0/10 of N=11 l=30 w=10, "
-                   "worst 0.88 mm)")
+                   "2026-12-14, states of the fixed saddle search: within 0.3 mm on 8/10 scans of this state, worst "
+                   "0.68 mm; 7/10 of the N=7 w=10 state, worst 0.35 mm; 4/9 of the N=9 l=40 w=12 state, worst "
+                   "1.50 mm; 0/10 of N=11 l=30 w=10, worst 1.41 mm; 48 of 84 analysed scans over nine states)")
 def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path, capsys):
     from scipy.spatial import cKDTree
 
@@ -148,6 +164,13 @@ def long_state():
     sim = truth_state(Pattern.from_mm_deg(9, 100.0, 14.3, psi0_deg=90.0), "medium", h_mm=14.3 / 1.5)
     assert sim is not None
     return sim
+
+
+def crease_max_distance(A, r) -> float:
+    """Largest distance (mm) of a result's crease points from the scan's true crease."""
+    from scipy.spatial import cKDTree
+
+    return float(cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0].max())
 
 
 def _analyze_long(long_state, tmp_path, capsys, seed):
@@ -179,18 +202,26 @@ def test_long_faced_state_is_traced_into_its_end_faces(long_state, tmp_path, cap
     assert d.max() < 1.0
 
 
-def test_a_head_that_turns_onto_a_facet_ridge_is_not_taken(long_state, tmp_path, capsys, monkeypatch):
-    """Seed 3 of the long state: without the two-support turn limit the crease's head
-    follows a sharp facet ridge of the end face from the first junction (each one-support
-    chord turning by 22-25 deg, 50 deg over two supports; points up to 13.7 mm off, R 4.3%
-    high) and passes every other check; with it the next candidate is taken (the test
-    above)."""
+@pytest.mark.parametrize("guard", [True, False])
+def test_a_head_that_turns_onto_a_facet_ridge_is_not_taken(tmp_path, capsys, monkeypatch, guard):
+    """Seed 3 of the long state as the simulator reached it until 2026-12-14 (stored_state;
+    R 81.99 mm): without the two-support turn limit the crease's head follows a sharp facet
+    ridge of the end face from the first junction (each one-support chord turning by 22-25
+    deg, 50 deg over two supports; points up to 13.7 mm off, R 4.3% high) and passes every
+    other check; with it the next candidate is taken.  (On the state the fixed saddle search
+    reaches, R 84.88 mm, no seed of 1-20 meets that ridge: the limit changes nothing there;
+    docs/scan_accuracy.md, "The saddle search fixed: the states move".)"""
     import scan.crease
 
-    monkeypatch.setattr(scan.crease, "MAX_FINISHED_TURN2_DEG", np.inf)
-    A, code, r = _analyze_long(long_state, tmp_path, capsys, 3)
-    assert code == 0
-    assert abs(r["R_mm"] / A.R - 1) > 0.03
+    if not guard:
+        monkeypatch.setattr(scan.crease, "MAX_FINISHED_TURN2_DEG", np.inf)
+    A, code, r = _analyze_long(stored_state("N9_l100_w14.3_2026-12-13"), tmp_path, capsys, 3)
+    assert code == 0, r.get("error")
+    if guard:
+        assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
+        assert crease_max_distance(A, r) < 1.0
+    else:
+        assert abs(r["R_mm"] / A.R - 1) > 0.03
 
 
 def test_free_edge_tips_found_off_their_creases_do_not_decide_buckling(long_state, tmp_path, capsys):
@@ -213,11 +244,12 @@ def test_free_edge_tips_found_off_their_creases_do_not_decide_buckling(long_stat
 
 @pytest.fixture(scope="module")
 def bent_face_state():
-    """The simulated N=7 l=50 w=12 Psi0=110 state (regime II): its faces bend away from
-    the crease, steep next to it and flatter 3-5 mm out."""
-    sim = truth_state(Pattern.from_mm_deg(7, 50.0, 12.0, psi0_deg=110.0), "medium", h_mm=12.0 / 1.5)
-    assert sim is not None
-    return sim
+    """The simulated N=7 l=50 w=12 Psi0=110 state (regime II) as reached until 2026-12-14
+    (stored_state; the seeds below were chosen on it): its faces bend away from the crease,
+    steep next to it and flatter 3-5 mm out.  The fixed saddle search reaches a nearby state
+    (R 69.965 against 69.968 mm) on which seeds 21-35 give R within +0.8% where analysed
+    but 4 of 15 are refused at the ends (docs/scan_accuracy.md)."""
+    return stored_state("N7_l50_w12_psi110_2026-12-13")
 
 
 @pytest.mark.parametrize("seed", [21, 23, 28])

@@ -180,3 +180,38 @@ def test_eigenvalues_below_counts_by_inertia(solver):
     new = LINEAR_SOLVERS[solver]
     for thr, want in ((0.0, 4), (-1.5e-5, 4), (-0.13, 3), (-0.25, 1), (-1.0, 0), (1e-6, 6), (10.0, 6 + 7)):
         assert eigenvalues_below(H, thr, new) == want, thr
+
+
+@pytest.mark.parametrize("solver", ["qdldl", "pardiso"])
+def test_lowest_below_finds_a_saddle_a_soft_mode_hides(solver):
+    """The same known spectrum: the eigenvalue nearest zero is the soft +3.3e-7 (what the
+    search before 2026-12-14 returned, and so took the saddle for a minimum), while
+    lowest_below brackets the lowest by inertia and returns -0.31 with its eigenvector; with
+    no eigenvalue below the threshold it returns none and asks no eigen-solve; where the
+    nearest-zero eigenvalue is itself below the threshold it is returned as before."""
+    import scipy.sparse as sp
+
+    from sim.newton import LINEAR_SOLVERS
+    from sim.simulate import _eig_nearest, lowest_below
+
+    if solver == "pardiso":
+        pytest.importorskip("pypardiso")
+    new = LINEAR_SOLVERS[solver]
+    rng = np.random.default_rng(5)
+    lam = np.concatenate([[-0.31, -0.2, -0.15, -0.12, 3.3e-7, 5.6e-7], np.linspace(1.0, 50.0, 34)])
+    Q = np.linalg.qr(rng.normal(size=(40, 40)))[0]
+    H = sp.csr_matrix((Q * lam) @ Q.T)
+    assert _eig_nearest(H, -1e-8 * np.mean(np.abs(H.diagonal())), new)[0] == pytest.approx(3.3e-7, rel=1e-3)
+    low, v, n = lowest_below(H, -1.5e-5, new)
+    assert n == 4
+    assert low == pytest.approx(-0.31, rel=1e-8)
+    assert abs(v @ Q[:, 0]) == pytest.approx(1.0, abs=1e-8)
+    assert v[np.argmax(np.abs(v))] > 0
+    assert lowest_below(H, -0.5, new)[1:] == (None, 0)
+    # no soft mode: the eigenvalue nearest zero is the lowest negative one, found directly
+    lam2 = lam.copy()
+    lam2[4:6] = [0.5, 0.7]
+    H2 = sp.csr_matrix((Q * lam2) @ Q.T)
+    low2, v2, n2 = lowest_below(H2, -1.5e-5, new)
+    assert (n2, low2) == (4, pytest.approx(-0.12, rel=1e-8))
+    assert abs(v2 @ Q[:, 3]) == pytest.approx(1.0, abs=1e-8)
