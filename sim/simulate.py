@@ -1,10 +1,11 @@
 """Fold a flat accordion sheet along the paper's protocol and return its equilibrium.
 
 mesh (sim.mesh) -> model (sim.assembly, sim.boundary) -> staged Newton (sim.protocol,
-sim.newton), with a stability check after each stage: the lowest eigenvalue of the
-Hessian is computed by shift-invert Lanczos (scipy ``eigsh``); if it is negative the state
-is a saddle, and the solver is restarted from the state pushed along that eigenvector
-(both signs tried, the lower energy kept).
+sim.newton), with a stability check after each stage: the eigenvalues of the Hessian
+below the saddle threshold are counted by its inertia (an LDL^T factorisation) and, if there
+are any, the lowest is found by shift-invert Lanczos (scipy ``eigsh``, :func:`lowest_below`);
+the state is then a saddle, and the solver is restarted from the state pushed along that
+eigenvector (both signs tried, the lower energy kept).
 """
 
 from __future__ import annotations
@@ -396,8 +397,8 @@ def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline, solve=None
 def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
     """The Hessian's eigenvalue (N/mm) nearest a small negative shift, and its mode, on the
     free DOFs - the lowest one only when no positive eigenvalue lies nearer zero than the
-    negative ones (a soft mode can hide a saddle: :func:`eigenvalues_below` counts them by
-    inertia, docs/sim.md "The saddle search can miss a saddle").
+    negative ones (a soft mode can hide a saddle, docs/sim.md "The saddle search could miss a
+    saddle"; the stability checks use :func:`lowest_below`, which finds it).
 
     Shift-invert Lanczos about that shift; returns (nan, None) if ARPACK fails.
     The start vector is seeded and the mode's sign fixed (its largest component positive):
@@ -457,7 +458,7 @@ def lowest_below(H, threshold: float, new_solver=None):
     found the saddle the escape and the state reached keep their bits.  When it is not below
     the threshold - a soft positive mode nearer zero hid the negative ones (measured on the
     N=13 l=60 w=14.3 holes state: nearest +3.3e-7 N/mm while four eigenvalues lie below -0.1
-    N/mm; docs/sim.md "The saddle search can miss a saddle") - the lowest eigenvalue is
+    N/mm; docs/sim.md "The saddle search could miss a saddle") - the lowest eigenvalue is
     bracketed by bisection on the inertia (decades down from the threshold until none lies
     below, then five geometric halvings: the bracket's ends within a factor 10^(1/32) =
     1.075) and found by shift-invert Lanczos at 1.01 times the bracket's lower end, below
