@@ -401,6 +401,20 @@ def _new_pardiso(mtype: int):
 
 
 def _pardiso_available() -> bool:
+    """Whether pypardiso (MKL PARDISO) imports.  Its import makes a solver whose constructor,
+    when ctypes' find_library misses mkl_rt (as in a venv), globs sys.prefix recursively for
+    it: 0.45 s of the 1.9 s of `simulate-accordion --resolution coarse` (measured 2026-12-14).
+    pypardiso reads the library's path from PYPARDISO_MKL_RT first, so where mkl_rt lies
+    directly in sys.prefix's lib folders (pip's mkl wheel puts it in lib/) that is set here,
+    unless the user has set it."""
+    import glob
+    import os
+    import sys
+
+    if "PYPARDISO_MKL_RT" not in os.environ:
+        found = sorted(glob.glob(f"{sys.prefix}/[Ll]ib*/*mkl_rt*"), key=len)
+        if found:
+            os.environ["PYPARDISO_MKL_RT"] = found[0]
     try:
         import pypardiso  # noqa: F401
     except (ImportError, OSError):
@@ -425,8 +439,9 @@ def resolve_linear_solver(name: str, n_dofs: int | None = None) -> str:
     the model has at least AUTO_PARDISO_MIN_DOFS free DOFs (``n_dofs``; None: any size), else
     'qdldl'; other names are returned as given (ValueError if unknown)."""
     if name == "auto":
-        small = n_dofs is not None and n_dofs < AUTO_PARDISO_MIN_DOFS
-        return "pardiso" if _pardiso_available() and not small else "qdldl"
+        if n_dofs is not None and n_dofs < AUTO_PARDISO_MIN_DOFS:
+            return "qdldl"  # without importing pypardiso (0.5 s)
+        return "pardiso" if _pardiso_available() else "qdldl"
     if name not in LINEAR_SOLVERS:
         raise ValueError(f"linear_solver must be 'auto' or one of {sorted(LINEAR_SOLVERS)}, got {name!r}")
     return name

@@ -405,6 +405,19 @@ def test_auto_falls_back_to_qdldl_and_pardiso_without_mkl_exits_2(capsys, monkey
     assert not out.exists() or not any(out.iterdir())
 
 
+def test_a_small_model_does_not_load_pardiso():
+    """'auto' below AUTO_PARDISO_MIN_DOFS takes QDLDL without importing pypardiso (whose
+    import, finding MKL, cost 0.2-0.5 s of the 1.7-1.9 s coarse run, 2026-12-14); in a fresh
+    interpreter, so that no earlier test has imported it."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from sim.newton import resolve_linear_solver as r; "
+            "print(r('auto', 213), 'pypardiso' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["qdldl", "False"]
+
+
 def test_medium_with_holes_starts_from_medium_without_holes(capsys):
     """--resolution medium --holes folds medium without holes first and starts the holes
     mesh from it (mesh sequencing): on N=3 l=12 w=10 t=0.3 the equilibrium folded from flat
