@@ -114,9 +114,9 @@ def main_(argv=None):
              "against their exact contrast. Per case: scans analysed / refused (exit 3, with the reason), "
              "how many report the expected regime, the measured contrast (median and range) against the "
              "truth, the largest free-edge out-of-plane number (threshold 0.02), and the median time of "
-             "the regime measurement itself.", "",
+             "the regime measurement itself; R max: the largest |R / R_true - 1| of the analysed scans.", "",
              "| case | truth: regime, contrast | analysed | same regime | undecided | contrast median (range) "
-             "| edge max | s (regime) | refusals |", "|---|---|---|---|---|---|---|---|---|"]
+             "| edge max | R max | s (regime) | refusals |", "|---|---|---|---|---|---|---|---|---|---|"]
 
     def line(name, regime, contrast, rows):
         ok = [r for r in rows if r["exit"] == 0]
