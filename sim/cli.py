@@ -469,8 +469,12 @@ def _unchecked(res) -> list[str]:
     below = (res.stability or {}).get("final_below_threshold", 0)
     if below > 0:
         out.append(f"the final state is a saddle of the discrete model: {below} eigenvalue(s) of its Hessian "
-                   "below the saddle threshold, which the search after each stage (the eigenvalue nearest zero) "
-                   "did not reach; a state of lower energy exists nearby (docs/sim.md, 'Known limits')")
+                   "below the saddle threshold, left after the last stage (more saddles than the two escapes a "
+                   "stage allows, an escape that did not converge, or a state from the mirror check's full model "
+                   "at the last stage); a state of lower energy exists nearby (docs/sim.md, 'Known limits')")
+    elif below < 0:
+        out.append("the final state's inertia could not be told (its Hessian's LDL^T factorisation failed): "
+                   "it was not tested for negative curvature (a saddle)")
     if res.symmetry and res.symmetry.get("skipped"):
         out.append(f"the half model's mirror symmetry was not tested in the full model: {res.symmetry['skipped']}; "
                    "a state that breaks it (an instability antisymmetric about the middle transverse crease) is "

@@ -384,7 +384,9 @@ class PardisoSolver(LDLSolver):
 @functools.cache
 def _pardiso_template():
     """One pypardiso solver, made once: its constructor finds MKL's mkl_rt by a recursive glob
-    of sys.prefix (0.5 s each time, measured 2026-12-13), so later solvers are copies of it."""
+    of sys.prefix (0.5 s each time, measured 2026-12-13; see :func:`_pardiso_available`, which
+    points it at the library first), so later solvers are copies of it."""
+    _pardiso_available()
     from pypardiso import PyPardisoSolver
 
     return PyPardisoSolver(mtype=PardisoSolver.MTYPE)
@@ -406,19 +408,31 @@ def _pardiso_available() -> bool:
     it: 0.45 s of the 1.9 s of `simulate-accordion --resolution coarse` (measured 2026-12-14).
     pypardiso reads the library's path from PYPARDISO_MKL_RT first, so where mkl_rt lies
     directly in sys.prefix's lib folders (pip's mkl wheel puts it in lib/) that is set here,
-    unless the user has set it."""
+    unless the user has set it; if pypardiso then fails to load it, the variable is removed
+    again and pypardiso's own search tried."""
     import glob
     import os
     import sys
 
+    ours = False
     if "PYPARDISO_MKL_RT" not in os.environ:
         found = sorted(glob.glob(f"{sys.prefix}/[Ll]ib*/*mkl_rt*"), key=len)
         if found:
             os.environ["PYPARDISO_MKL_RT"] = found[0]
+            ours = True
     try:
         import pypardiso  # noqa: F401
     except (ImportError, OSError):
-        return False
+        if not ours:
+            return False
+        del os.environ["PYPARDISO_MKL_RT"]
+        for name in [m for m in sys.modules if m == "pypardiso" or m.startswith("pypardiso.")]:
+            if sys.modules[name] is not None:  # (None: an import blocked on purpose stays blocked)
+                del sys.modules[name]
+        try:
+            import pypardiso  # noqa: F401,F811
+        except (ImportError, OSError):
+            return False
     return True
 
 

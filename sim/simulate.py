@@ -70,8 +70,9 @@ class SimResult:
         path was a saddle and was left (then ``model`` and ``mesh`` are the full model's, from
         that stage on), the stage, the negative pivots and lowest eigenvalue of the full
         Hessian there and the energies (N mm, whole sheet) of the symmetric and the new state;
-        ``last_check``: the stage, negative pivots (and, where there were some, the lowest
-        eigenvalue and the saddle threshold) of the last check; ``skipped``: why the check did
+        ``last_check``: the stage, negative pivots (and, where there were some, the saddle
+        threshold, ``below_threshold``: how many eigenvalues lie below it, and the eigenvalue
+        found below it - None when there is none) of the last check; ``skipped``: why the check did
         not run after a stage (the full model above ``max_dofs_stability``), absent when it
         always ran.
     linear_solver : str
@@ -300,12 +301,12 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     test_final = stability is not None and res.success and model.n_dofs <= max_dofs_stability
     ev = evaluate(model, x, 1.0, 1.0, order=2 if test_final else 0)
     if test_final:
-        # the saddle search after each stage asks for the eigenvalue nearest zero, which is not
-        # the lowest where a soft positive mode lies nearer zero than a negative one: the
-        # inertia of H - threshold I counts every eigenvalue below the saddle threshold
-        # (measured 2026-12-14: the N=13 l=60 w=14.3 holes state after the mirror check, full
-        # model: eigenvalue nearest zero +3.3e-7 N/mm, yet 4 below -0.1, the lowest -0.314, a
-        # mode on a facet ridge of a face's elements; docs/sim.md)
+        # the inertia of H - threshold I counts every eigenvalue below the saddle threshold:
+        # a saddle still there after the last stage shows (more than the two escapes a stage
+        # allows, an escape that did not converge, a full-model state taken from the mirror
+        # check at the last stage, which no escape follows; docs/sim.md, "The saddle search
+        # could miss a saddle": before 2026-12-14 the search took the eigenvalue nearest zero
+        # for the lowest)
         stability["final_below_threshold"] = eigenvalues_below(ev.hess, _saddle_threshold(model)[0], new_solver)
     factor = 2.0 if model.is_half else 1.0
     energy = {kk: factor * v for kk, v in ev.by_kind.items()}
@@ -439,9 +440,9 @@ def _eig_nearest(H, sigma: float, new_solver=None):
 
 
 def saddle_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), threshold: float | None = None, new_solver=None):
-    """The lowest eigenvalue (N/mm) of the Hessian at ``x`` and its mode, when one lies below
-    ``threshold`` (default the saddle threshold -EIG_REL B / h_min^2): :func:`lowest_below`
-    on the model's Hessian at this stage.  Returns (eigenvalue, mode, number below)."""
+    """An eigenvalue (N/mm) of the Hessian at ``x`` below ``threshold`` (default the saddle
+    threshold -EIG_REL B / h_min^2) and its mode, when there is one: :func:`lowest_below` on
+    the model's Hessian at this stage.  Returns (eigenvalue, mode, number below)."""
     if threshold is None:
         threshold = _saddle_threshold(model)[0]
     H = evaluate(model, x, stage[0], stage[1], order=2).hess
@@ -449,7 +450,8 @@ def saddle_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), threshold: float 
 
 
 def lowest_below(H, threshold: float, new_solver=None):
-    """The lowest eigenpair of a sparse symmetric H when an eigenvalue lies below ``threshold`` < 0.
+    """An eigenpair of a sparse symmetric H below ``threshold`` < 0, when there is one: the
+    one nearest zero if that is below, else the lowest.
 
     First the eigenvalues below ``threshold`` are counted by the inertia of H - threshold I
     (:func:`eigenvalues_below`, one LDL^T factorisation): none, and H has none there -
@@ -480,12 +482,14 @@ def lowest_below(H, threshold: float, new_solver=None):
     ``threshold``; -1 if the inertia could not be told, then the eigenvalue nearest zero
     decides).  (nan, None, n) if ARPACK fails.
     """
+    if not threshold < 0:
+        raise ValueError(f"threshold must be negative, got {threshold!r}")
     counter = new_solver or LDLSolver
     n_below = eigenvalues_below(H, threshold, counter)
     if n_below == 0:
         return math.nan, None, 0
     lam, v = _eig_nearest(H, -1e-8 * float(np.mean(np.abs(H.diagonal()))), new_solver)
-    if lam < threshold or v is None or n_below < 0:
+    if n_below < 0 or (v is not None and lam < threshold):
         return lam, v, n_below
     hi = threshold  # at least one eigenvalue below hi
     lo = 10.0 * hi
@@ -494,6 +498,8 @@ def lowest_below(H, threshold: float, new_solver=None):
             break
         hi, lo = lo, 10.0 * lo
     else:
+        log.warning("  %d eigenvalue(s) below %.3g N/mm, none found above %.3g: the saddle is not left",
+                    n_below, threshold, lo)
         return math.nan, None, n_below
     for _ in range(5):
         mid = -math.sqrt(lo * hi)
@@ -502,6 +508,9 @@ def lowest_below(H, threshold: float, new_solver=None):
         else:
             hi = mid
     lam, v = _eig_nearest(H, 1.01 * lo, counter)
+    if v is None:
+        log.warning("  %d eigenvalue(s) below %.3g N/mm, but ARPACK found none: the saddle is not left",
+                    n_below, threshold)
     return lam, v, n_below
 
 
@@ -552,8 +561,8 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new
     a state that is stable there can be a saddle of the whole sheet (antisymmetric modes: the
     paper's "buckle out of symmetry").  The state is completed by its mirror image in the full
     model, whose Hessian is factored (LDL^T, ``new_solver``'s inertia): no negative pivot means no negative
-    eigenvalue (Sylvester's law of inertia) and the state is kept.  Otherwise the lowest
-    eigenvalue is computed (:func:`lowest_mode`); below the saddle threshold the state is
+    eigenvalue (Sylvester's law of inertia) and the state is kept.  Otherwise an eigenvalue
+    below the saddle threshold is looked for (:func:`saddle_mode`); with one the state is
     pushed along that mode (both signs) and re-solved in the full model at this stage, and the
     full state is kept when its energy is lower.
 

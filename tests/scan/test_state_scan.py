@@ -25,7 +25,7 @@ def stored_state(name: str) -> SimShape:
     vertices and faces, its flat-sheet positions and central crease, mm), for a regression
     test whose surface must not move when the simulator does.  Made 2026-12-14 with the code
     of 7d199c4 (`compare.simulation.truth_state(..., "medium", h_mm=w / 1.5)`), the last
-    before the saddle search was fixed (docs/sim.md "The saddle search can miss a saddle"):
+    before the saddle search was fixed (docs/sim.md "The saddle search could miss a saddle"):
     its states are stable equilibria (no eigenvalue below the saddle threshold) reached along
     a path that stayed on saddles the search had missed; the fixed search reaches others."""
     z = np.load(DATA / f"state_{name}.npz")

@@ -409,13 +409,40 @@ def test_a_small_model_does_not_load_pardiso():
     """'auto' below AUTO_PARDISO_MIN_DOFS takes QDLDL without importing pypardiso (whose
     import, finding MKL, cost 0.2-0.5 s of the 1.7-1.9 s coarse run, 2026-12-14); in a fresh
     interpreter, so that no earlier test has imported it."""
+    import importlib.util
     import subprocess
     import sys
 
+    if importlib.util.find_spec("pypardiso") is None:
+        pytest.skip("pypardiso not installed: nothing to not import")
     code = ("import sys; from sim.newton import resolve_linear_solver as r; "
             "print(r('auto', 213), 'pypardiso' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["qdldl", "False"]
+
+
+def test_a_wrong_mkl_path_found_for_pypardiso_is_taken_back(tmp_path):
+    """_pardiso_available points pypardiso at the mkl_rt it finds in sys.prefix's lib folder;
+    a file there that is no library (here an empty one, sys.prefix moved to it) makes the
+    import fail, and the variable is removed again instead of staying set for later imports
+    and child processes.  One set by the user is left as it is."""
+    import os
+    import subprocess
+    import sys
+
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "libmkl_rt.so.9").write_bytes(b"")
+    code = ("import os, sys; sys.prefix = sys.argv[1]; import site; site.USER_BASE = sys.argv[1]; "
+            "from sim.newton import _pardiso_available as a; "
+            "print(a(), os.environ.get('PYPARDISO_MKL_RT'))")
+    env = {k: v for k, v in os.environ.items() if k != "PYPARDISO_MKL_RT"}
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
+                         env=env, check=True).stdout.split()
+    assert out[1] == "None"  # (out[0] True only where find_library finds a system MKL)
+    env["PYPARDISO_MKL_RT"] = str(tmp_path / "lib" / "libmkl_rt.so.9")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
+                         env=env, check=True).stdout.split()
+    assert out == ["False", env["PYPARDISO_MKL_RT"]]
 
 
 def test_medium_with_holes_starts_from_medium_without_holes(capsys):

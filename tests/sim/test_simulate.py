@@ -1,5 +1,8 @@
 """Whole folding runs on small patterns (kept small: the suite must stay fast)."""
 
+import math
+import sys
+
 import numpy as np
 import pytest
 
@@ -73,6 +76,9 @@ def test_checks_too_large_to_run_are_recorded_and_warned(pair):
     saddle = dataclasses.replace(half, stability={"checked_stages": 10, "final_below_threshold": 4})
     (w,) = _unchecked(saddle)
     assert "saddle" in w and "4 eigenvalue" in w
+    unknown = dataclasses.replace(half, stability={"checked_stages": 10, "final_below_threshold": -1})
+    (w,) = _unchecked(unknown)
+    assert "could not be told" in w
     # the same equilibrium either way (this state is stable)
     assert np.allclose(neither.x, half.x, atol=1e-9)
 
@@ -215,3 +221,29 @@ def test_lowest_below_finds_a_saddle_a_soft_mode_hides(solver):
     low2, v2, n2 = lowest_below(H2, -1.5e-5, new)
     assert (n2, low2) == (4, pytest.approx(-0.12, rel=1e-8))
     assert abs(v2 @ Q[:, 3]) == pytest.approx(1.0, abs=1e-8)
+    with pytest.raises(ValueError):
+        lowest_below(H, 0.0, new)
+
+
+def test_lowest_below_brackets_when_the_nearest_zero_solve_fails(monkeypatch):
+    """ARPACK failing on the eigenvalue nearest zero (returned as (nan, None)) while the
+    inertia counts eigenvalues below the threshold: the bracket still finds the lowest."""
+    import scipy.sparse as sp
+
+    import sim.simulate  # noqa: F401
+
+    mod = sys.modules["sim.simulate"]
+    rng = np.random.default_rng(5)
+    lam = np.concatenate([[-0.31, -0.2, -0.15, -0.12, 3.3e-7, 5.6e-7], np.linspace(1.0, 50.0, 34)])
+    Q = np.linalg.qr(rng.normal(size=(40, 40)))[0]
+    H = sp.csr_matrix((Q * lam) @ Q.T)
+    real, calls = mod._eig_nearest, []
+
+    def failing_first(H_, sigma, new_solver=None):
+        calls.append(sigma)
+        return (math.nan, None) if len(calls) == 1 else real(H_, sigma, new_solver)
+
+    monkeypatch.setattr(mod, "_eig_nearest", failing_first)
+    low, v, n = mod.lowest_below(H, -1.5e-5)
+    assert n == 4 and len(calls) == 2
+    assert low == pytest.approx(-0.31, rel=1e-8)
