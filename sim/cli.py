@@ -470,8 +470,8 @@ def _unchecked(res) -> list[str]:
     if below > 0:
         out.append(f"the final state is a saddle of the discrete model: {below} eigenvalue(s) of its Hessian "
                    "below the saddle threshold, left after the last stage (more saddles than the two escapes a "
-                   "stage allows, an escape that did not converge, or a state from the mirror check's full model "
-                   "at the last stage); a state of lower energy exists nearby (docs/sim.md, 'Known limits')")
+                   "stage allows, or an escape that did not converge); a state of lower energy exists nearby "
+                   "(docs/sim.md, 'Known limits')")
     elif below < 0:
         out.append("the final state's inertia could not be told (its Hessian's LDL^T factorisation failed): "
                    "it was not tested for negative curvature (a saddle)")

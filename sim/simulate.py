@@ -280,6 +280,14 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     escapes += 1
                     solver = new_solver()
                     max_step = _max_step(mesh, pattern)
+                    # the state reached in the full model is tested like any stage's: Newton
+                    # from the pushed state can stop on another saddle (before 2026-12-14 it
+                    # was not tested, and at the last stage nothing followed it)
+                    x, r3, esc = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline, solver)
+                    escapes += esc
+                    if r3 is not None:
+                        nit += r3.nit
+                        res = r3
         stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": res.nit,
                            "residual": res.residual_norm, "success": res.success})
         log.info("stage central %3.0f%% transverse %3.0f%%: %s (%d its)", 100 * stage[0], 100 * stage[1],
@@ -303,10 +311,9 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     if test_final:
         # the inertia of H - threshold I counts every eigenvalue below the saddle threshold:
         # a saddle still there after the last stage shows (more than the two escapes a stage
-        # allows, an escape that did not converge, a full-model state taken from the mirror
-        # check at the last stage, which no escape follows; docs/sim.md, "The saddle search
-        # could miss a saddle": before 2026-12-14 the search took the eigenvalue nearest zero
-        # for the lowest)
+        # allows, an escape that did not converge; docs/sim.md, "The saddle search could miss
+        # a saddle": before 2026-12-14 the search took the eigenvalue nearest zero for the
+        # lowest)
         stability["final_below_threshold"] = eigenvalues_below(ev.hess, _saddle_threshold(model)[0], new_solver)
     factor = 2.0 if model.is_half else 1.0
     energy = {kk: factor * v for kk, v in ev.by_kind.items()}
