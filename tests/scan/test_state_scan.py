@@ -33,6 +33,14 @@ def stored_state(name: str) -> SimShape:
                     z["faces"].astype(np.int64), None, z["rest_vertices"])
 
 
+def crease_distances(A, r) -> np.ndarray:
+    """Distances (mm) of an analyze-scan result's crease points from the scan's true crease
+    (densified 50x), one per point."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0]
+
+
 def scene_distance(V, F, points):
     """Distances (mm) of points to the triangle mesh (V, F), open3d ray-casting scene."""
     import open3d as o3d
@@ -85,7 +93,6 @@ def test_analyze_scan_of_a_simulated_state_is_near_or_refuses(state, tmp_path, c
     (at the junctions); seed 4 refused (crease found too short).  The bounds below are the
     issue's 2% for R and, for the crease, what holds with margin (the 0.3 mm max is the
     xfail test below)."""
-    from scipy.spatial import cKDTree
 
     A, code, r = _analyze(state, tmp_path, capsys, seed)
     assert code in (0, 3)
@@ -93,7 +100,7 @@ def test_analyze_scan_of_a_simulated_state_is_near_or_refuses(state, tmp_path, c
         assert "crease" in r["error"]
         return
     assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
-    d = cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0]
+    d = crease_distances(A, r)
     assert np.median(d) < 0.15
     assert d.max() < 1.0
     # the regime, measured on the scan as on the simulation (accordion.regime): the same
@@ -133,12 +140,11 @@ def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_pa
     """Seed 1: R within 2% and every crease point within 0.3 mm (issue 6).  Measured: max
     0.39 mm before the robust out-of-plane smoothing of the crease (scan.crease.
     _robust_lateral), 0.18 mm after."""
-    from scipy.spatial import cKDTree
 
     A, code, r = _analyze(state, tmp_path, capsys, 1)
     assert code == 0
     assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
-    assert cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0].max() < 0.3
+    assert crease_distances(A, r).max() < 0.3
 
 
 @pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states a few crease points next to "
@@ -147,13 +153,12 @@ def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_pa
                    "0.68 mm; 7/10 of the N=7 w=10 state, worst 0.35 mm; 4/9 of the N=9 l=40 w=12 state, worst "
                    "1.50 mm; 0/10 of N=11 l=30 w=10, worst 1.41 mm; 48 of 84 analysed scans over nine states)")
 def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path, capsys):
-    from scipy.spatial import cKDTree
 
     worst = 0.0
     for seed in range(1, 11):
         A, code, r = _analyze(state, tmp_path, capsys, seed)
         if code == 0:
-            worst = max(worst, cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0].max())
+            worst = max(worst, crease_distances(A, r).max())
     assert worst < 0.3
 
 
@@ -164,13 +169,6 @@ def long_state():
     sim = truth_state(Pattern.from_mm_deg(9, 100.0, 14.3, psi0_deg=90.0), "medium", h_mm=14.3 / 1.5)
     assert sim is not None
     return sim
-
-
-def crease_max_distance(A, r) -> float:
-    """Largest distance (mm) of a result's crease points from the scan's true crease."""
-    from scipy.spatial import cKDTree
-
-    return float(cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0].max())
 
 
 def _analyze_long(long_state, tmp_path, capsys, seed):
@@ -195,9 +193,8 @@ def test_long_faced_state_is_traced_into_its_end_faces(long_state, tmp_path, cap
     assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
     P = np.asarray(r["crease_points"])
     assert np.linalg.norm(np.diff(P, axis=0), axis=1).sum() > 0.98 * 10 * 14.3
-    from scipy.spatial import cKDTree
 
-    d = cKDTree(densify(A.crease, 50)).query(P)[0]
+    d = crease_distances(A, r)
     assert np.median(d) < 0.15
     assert d.max() < 1.0
 
@@ -219,7 +216,7 @@ def test_a_head_that_turns_onto_a_facet_ridge_is_not_taken(tmp_path, capsys, mon
     assert code == 0, r.get("error")
     if guard:
         assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
-        assert crease_max_distance(A, r) < 1.0
+        assert crease_distances(A, r).max() < 1.0
     else:
         assert abs(r["R_mm"] / A.R - 1) > 0.03
 
@@ -260,7 +257,6 @@ def test_faces_that_bend_away_from_the_crease_do_not_bias_R(bent_face_state, tmp
     21-28: +0.9 to +2.5%).  Measured with the height compared too: +0.19, +0.11, +0.04%
     (seeds 21-28: -0.05 to +0.71%); crease median 0.06-0.08 mm and max 0.16-0.46 mm on
     seeds 21-28, against 0.06-0.15 and 0.60-1.38 mm before."""
-    from scipy.spatial import cKDTree
 
     s = bent_face_state
     A = scan_of_state(s.vertices, s.faces, s.rest_vertices, s.crease, 7, 12.0, 50.0, spacing=0.6, noise=0.1,
@@ -271,7 +267,7 @@ def test_faces_that_bend_away_from_the_crease_do_not_bias_R(bent_face_state, tmp
     r = json.loads(capsys.readouterr().out)
     assert code == 0, r.get("error")
     assert r["R_mm"] == pytest.approx(A.R, rel=0.01)
-    d = cKDTree(densify(A.crease, 50)).query(np.asarray(r["crease_points"]))[0]
+    d = crease_distances(A, r)
     assert np.median(d) < 0.12
     assert d.max() < 0.6
 

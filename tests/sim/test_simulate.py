@@ -166,23 +166,32 @@ def test_stiffer_material_folds_to_the_same_shape(pair):
     assert res.energy["total"] == pytest.approx(7.0 * half.energy["total"], rel=1e-9)
 
 
+def _known_spectrum(lam=None):
+    """(H, Q, lam): a 40 x 40 sparse symmetric H = Q diag(lam) Q^T (Q a seeded random
+    orthogonal basis); by default four eigenvalues below zero and two soft positive ones
+    nearer zero than any of them (as on the N=13 l=60 w=14.3 holes state: +3.3e-7 nearest
+    zero, four below -0.1 N/mm)."""
+    import scipy.sparse as sp
+
+    if lam is None:
+        lam = np.concatenate([[-0.31, -0.2, -0.15, -0.12, 3.3e-7, 5.6e-7], np.linspace(1.0, 50.0, 34)])
+    Q = np.linalg.qr(np.random.default_rng(5).normal(size=(40, 40)))[0]
+    return sp.csr_matrix((Q * lam) @ Q.T), Q, lam
+
+
 @pytest.mark.parametrize("solver", ["qdldl", "pardiso"])
 def test_eigenvalues_below_counts_by_inertia(solver):
     """A symmetric matrix with known eigenvalues (a random orthogonal basis): the count below
     each threshold is exact - including where a soft positive eigenvalue lies nearer zero than
     the negative ones, which is what the search for the eigenvalue nearest zero missed (the
     N=13 l=60 w=14.3 holes state: +3.3e-7 nearest zero, four below -0.1 N/mm)."""
-    import scipy.sparse as sp
 
     from sim.newton import LINEAR_SOLVERS
     from sim.simulate import eigenvalues_below
 
     if solver == "pardiso":
         pytest.importorskip("pypardiso")
-    rng = np.random.default_rng(5)
-    lam = np.concatenate([[-0.31, -0.2, -0.15, -0.12, 3.3e-7, 5.6e-7], np.linspace(1.0, 50.0, 34)])
-    Q = np.linalg.qr(rng.normal(size=(40, 40)))[0]
-    H = sp.csr_matrix((Q * lam) @ Q.T)
+    H, Q, lam = _known_spectrum()
     new = LINEAR_SOLVERS[solver]
     for thr, want in ((0.0, 4), (-1.5e-5, 4), (-0.13, 3), (-0.25, 1), (-1.0, 0), (1e-6, 6), (10.0, 6 + 7)):
         assert eigenvalues_below(H, thr, new) == want, thr
@@ -195,7 +204,6 @@ def test_lowest_below_finds_a_saddle_a_soft_mode_hides(solver):
     lowest_below brackets the lowest by inertia and returns -0.31 with its eigenvector; with
     no eigenvalue below the threshold it returns none and asks no eigen-solve; where the
     nearest-zero eigenvalue is itself below the threshold it is returned as before."""
-    import scipy.sparse as sp
 
     from sim.newton import LINEAR_SOLVERS
     from sim.simulate import _eig_nearest, lowest_below
@@ -203,10 +211,7 @@ def test_lowest_below_finds_a_saddle_a_soft_mode_hides(solver):
     if solver == "pardiso":
         pytest.importorskip("pypardiso")
     new = LINEAR_SOLVERS[solver]
-    rng = np.random.default_rng(5)
-    lam = np.concatenate([[-0.31, -0.2, -0.15, -0.12, 3.3e-7, 5.6e-7], np.linspace(1.0, 50.0, 34)])
-    Q = np.linalg.qr(rng.normal(size=(40, 40)))[0]
-    H = sp.csr_matrix((Q * lam) @ Q.T)
+    H, Q, lam = _known_spectrum()
     assert _eig_nearest(H, -1e-8 * np.mean(np.abs(H.diagonal())), new)[0] == pytest.approx(3.3e-7, rel=1e-3)
     low, v, n = lowest_below(H, -1.5e-5, new)
     assert n == 4
@@ -217,7 +222,7 @@ def test_lowest_below_finds_a_saddle_a_soft_mode_hides(solver):
     # no soft mode: the eigenvalue nearest zero is the lowest negative one, found directly
     lam2 = lam.copy()
     lam2[4:6] = [0.5, 0.7]
-    H2 = sp.csr_matrix((Q * lam2) @ Q.T)
+    H2, _, _ = _known_spectrum(lam2)
     low2, v2, n2 = lowest_below(H2, -1.5e-5, new)
     assert (n2, low2) == (4, pytest.approx(-0.12, rel=1e-8))
     assert abs(v2 @ Q[:, 3]) == pytest.approx(1.0, abs=1e-8)
@@ -228,15 +233,11 @@ def test_lowest_below_finds_a_saddle_a_soft_mode_hides(solver):
 def test_lowest_below_brackets_when_the_nearest_zero_solve_fails(monkeypatch):
     """ARPACK failing on the eigenvalue nearest zero (returned as (nan, None)) while the
     inertia counts eigenvalues below the threshold: the bracket still finds the lowest."""
-    import scipy.sparse as sp
 
     import sim.simulate  # noqa: F401
 
     mod = sys.modules["sim.simulate"]
-    rng = np.random.default_rng(5)
-    lam = np.concatenate([[-0.31, -0.2, -0.15, -0.12, 3.3e-7, 5.6e-7], np.linspace(1.0, 50.0, 34)])
-    Q = np.linalg.qr(rng.normal(size=(40, 40)))[0]
-    H = sp.csr_matrix((Q * lam) @ Q.T)
+    H, Q, lam = _known_spectrum()
     real, calls = mod._eig_nearest, []
 
     def failing_first(H_, sigma, new_solver=None):
