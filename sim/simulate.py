@@ -3,7 +3,7 @@
 mesh (sim.mesh) -> model (sim.assembly, sim.boundary) -> staged Newton (sim.protocol,
 sim.newton), with a stability check after each stage: the eigenvalues of the Hessian
 below the saddle threshold are counted by its inertia (an LDL^T factorisation) and, if there
-are any, the lowest is found by shift-invert Lanczos (scipy ``eigsh``, :func:`lowest_below`);
+are any, one of them is found by shift-invert Lanczos (scipy ``eigsh``, :func:`lowest_below`);
 the state is then a saddle, and the solver is restarted from the state pushed along that
 eigenvector (both signs tried, the lower energy kept).
 """
@@ -422,17 +422,19 @@ def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):
     PARDISO): 3965 DOFs 0.36 / 0.09 / 0.13 s, 24281 DOFs (holes, r/3) 4.21 / 2.07 / 1.00 s,
     the same eigenvalue to 7 digits and the mode to 1e-10.
     """
-    H = evaluate(model, x, stage[0], stage[1], order=2).hess
-    return _eig_nearest(H, -1e-8 * float(np.mean(np.abs(H.diagonal()))), new_solver)
+    return _eig_nearest(evaluate(model, x, stage[0], stage[1], order=2).hess, None, new_solver)
 
 
-def _eig_nearest(H, sigma: float, new_solver=None):
-    """Shift-invert Lanczos: the eigenpair of H nearest ``sigma`` (seeded start, the mode's
-    largest component positive); PARDISO's factorisation where ``new_solver`` has one, else
-    ARPACK's SuperLU.  (nan, None) if ARPACK fails."""
+def _eig_nearest(H, sigma: float | None, new_solver=None):
+    """Shift-invert Lanczos: the eigenpair of H nearest ``sigma`` (None: just below zero,
+    -1e-8 times the mean |diagonal|; seeded start, the mode's largest component positive);
+    PARDISO's factorisation where ``new_solver`` has one, else ARPACK's SuperLU.  (nan, None)
+    if ARPACK fails."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
+    if sigma is None:
+        sigma = -1e-8 * float(np.mean(np.abs(H.diagonal())))
     v0 = np.random.default_rng(0).uniform(-1.0, 1.0, H.shape[0])
     opinv = None
     if new_solver is not None and hasattr(new_solver, "factorized"):
@@ -495,7 +497,7 @@ def lowest_below(H, threshold: float, new_solver=None):
     n_below = eigenvalues_below(H, threshold, counter)
     if n_below == 0:
         return math.nan, None, 0
-    lam, v = _eig_nearest(H, -1e-8 * float(np.mean(np.abs(H.diagonal()))), new_solver)
+    lam, v = _eig_nearest(H, None, new_solver)
     if n_below < 0 or (v is not None and lam < threshold):
         return lam, v, n_below
     hi = threshold  # at least one eigenvalue below hi

@@ -212,7 +212,7 @@ def test_lowest_below_finds_a_saddle_a_soft_mode_hides(solver):
         pytest.importorskip("pypardiso")
     new = LINEAR_SOLVERS[solver]
     H, Q, lam = _known_spectrum()
-    assert _eig_nearest(H, -1e-8 * np.mean(np.abs(H.diagonal())), new)[0] == pytest.approx(3.3e-7, rel=1e-3)
+    assert _eig_nearest(H, None, new)[0] == pytest.approx(3.3e-7, rel=1e-3)
     low, v, n = lowest_below(H, -1.5e-5, new)
     assert n == 4
     assert low == pytest.approx(-0.31, rel=1e-8)
