@@ -571,7 +571,7 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new
     paper's "buckle out of symmetry").  The state is completed by its mirror image in the full
     model, whose Hessian is factored (LDL^T, ``new_solver``'s inertia): no negative pivot means no negative
     eigenvalue (Sylvester's law of inertia) and the state is kept.  Otherwise an eigenvalue
-    below the saddle threshold is looked for (:func:`saddle_mode`); with one the state is
+    below the saddle threshold is looked for (:func:`lowest_below`); with one the state is
     pushed along that mode (both signs) and re-solved in the full model at this stage, and the
     full state is kept when its energy is lower.
 
@@ -584,7 +584,7 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new
     if n_neg == 0:
         return xf, info, None
     threshold, hmin = _saddle_threshold(full)
-    lam, v, n_below = saddle_mode(full, xf, stage, threshold, new_solver)
+    lam, v, n_below = lowest_below(ev.hess, threshold, new_solver)  # the Hessian evaluated above
     info.update({"lowest_eigenvalue_full_N_per_mm": None if math.isnan(lam) else lam,
                  "threshold_N_per_mm": threshold, "below_threshold": n_below})
     if not (lam < threshold) or v is None:
