@@ -235,6 +235,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     full = None  # the full model, built when a half model's state is checked against it
     symmetry = {"checked_stages": 0, "broken": False} if (mirror_check and model.is_half) else None
     stability = {"checked_stages": 0} if check_stability else None
+    counted = None  # eigenvalues below the saddle threshold at x, where the stage's check counted them
     for stage in stages:
         todo = [stage]
         depth = 0
@@ -253,11 +254,13 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                 break
             x = res.x.reshape(-1, 3)
             prev = target
+            counted = None
             if check_stability and model.n_dofs > max_dofs_stability:
                 stability["skipped"] = f"{model.n_dofs} DOFs, more than max_dofs_stability = {max_dofs_stability}"
             elif check_stability:
                 stability["checked_stages"] += 1
-                x, r2, esc = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline, solver)
+                x, r2, esc, counted = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline,
+                                                      solver)
                 escapes += esc
                 if r2 is not None:
                     nit += r2.nit
@@ -283,7 +286,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     # the state reached in the full model is tested like any stage's: Newton
                     # from the pushed state can stop on another saddle (before 2026-12-14 it
                     # was not tested, and at the last stage nothing followed it)
-                    x, r3, esc = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline, solver)
+                    x, r3, esc, counted = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline,
+                                                          solver)
                     escapes += esc
                     if r3 is not None:
                         nit += r3.nit
@@ -307,14 +311,20 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
                                    elapsed=time.perf_counter() - t_start, start=start_info)
     test_final = stability is not None and res.success and model.n_dofs <= max_dofs_stability
-    ev = evaluate(model, x, 1.0, 1.0, order=2 if test_final else 0)
+    if not (test_final and prev == (1.0, 1.0)):
+        counted = None
+    ev = evaluate(model, x, 1.0, 1.0, order=2 if test_final and counted is None else 0)
     if test_final:
         # the inertia of H - threshold I counts every eigenvalue below the saddle threshold:
         # a saddle still there after the last stage shows (more than the two escapes a stage
         # allows, an escape that did not converge; docs/sim.md, "The saddle search could miss
         # a saddle": before 2026-12-14 the search took the eigenvalue nearest zero for the
-        # lowest)
-        stability["final_below_threshold"] = eigenvalues_below(ev.hess, _saddle_threshold(model)[0], new_solver)
+        # lowest).  Where the last stage's check counted them at this state already (it
+        # left no saddle, or found one it could not leave) that count is the final one: the
+        # same Hessian and factorisation (before 2026-12-14, fourteenth session, it was
+        # factored once more)
+        stability["final_below_threshold"] = (counted if counted is not None else
+                                              eigenvalues_below(ev.hess, _saddle_threshold(model)[0], new_solver))
     factor = 2.0 if model.is_half else 1.0
     energy = {kk: factor * v for kk, v in ev.by_kind.items()}
     energy["total"] = factor * ev.energy
@@ -524,11 +534,18 @@ def lowest_below(H, threshold: float, new_solver=None):
 
 
 def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=None, max_escapes=2):
+    """Leave up to ``max_escapes`` saddles at this stage (:func:`saddle_mode`, then Newton
+    from the state pushed along the mode, both signs, the lower energy kept).
+
+    Returns (state, NewtonResult of the last escape or None, escapes made, number of
+    eigenvalues below the saddle threshold at the returned state - None where it was not
+    counted there: after the last escape allowed)."""
     escapes = 0
     res = None
+    n_below = None
     threshold, hmin = _saddle_threshold(model)
     for _ in range(max_escapes):
-        lam, v, _n = saddle_mode(model, x, stage, threshold, type(solver) if solver is not None else None)
+        lam, v, n_below = saddle_mode(model, x, stage, threshold, type(solver) if solver is not None else None)
         if not (lam < threshold) or v is None:
             break
         log.info("  negative curvature (lowest eigenvalue %.3g N/mm): leaving the saddle", lam)
@@ -543,7 +560,8 @@ def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=
         x = best.x.reshape(-1, 3)
         res = best
         escapes += 1
-    return x, res, escapes
+        n_below = None  # a new state, not counted yet
+    return x, res, escapes, n_below
 
 
 def _mirror_image(model: Model, x: np.ndarray, full: Model) -> np.ndarray:

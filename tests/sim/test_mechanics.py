@@ -139,9 +139,17 @@ def test_saddle_is_detected_and_left():
         assert lam_s == pytest.approx(lam, rel=1e-8)
         np.testing.assert_allclose(v_s, v, atol=1e-8)
     e_flat = evaluate(model, x, 0, 0, 0).energy
-    x2, res, n = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0, deadline=None)
+    x2, res, n, counted = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0,
+                                          deadline=None)
     assert n >= 1 and res.success
     assert evaluate(model, x2, 0, 0, 0).energy < e_flat
+    # the count it returns is the inertia at the state it returns (None: not counted there,
+    # only after the last escape allowed)
+    from sim.simulate import _saddle_threshold, eigenvalues_below
+
+    assert counted is not None or n == 2
+    if counted is not None:
+        assert counted == eigenvalues_below(evaluate(model, x2, 0, 0).hess, _saddle_threshold(model)[0]) == 0
     # post-buckling (small-amplitude elastica): the membrane strain stays at eps_c and the
     # rest of the shortening, (eps - eps_c) L = (pi A / L)^2 L / 4, is taken by the sine
     # mode: A = (2 L / pi) sqrt(eps - eps_c).  Measured 1.5% above (nonlinear terms, mesh).

@@ -107,6 +107,16 @@ def test_symmetric_saddle_is_left_in_the_full_model():
     U, _, Vt = np.linalg.svd(P.T @ Q)
     rms = np.sqrt(np.mean(np.sum((Q - P @ (U @ Vt)) ** 2, axis=1)))
     assert np.all(dist < 1e-9) and rms > 0.05  # mm; a symmetric state maps onto itself (~1e-9)
+    # the final count of eigenvalues below the saddle threshold is the inertia of the final
+    # state's Hessian, whether the last stage's check counted it or it was counted afresh
+    from sim.assembly import evaluate
+    from sim.newton import LINEAR_SOLVERS
+    from sim.simulate import _saddle_threshold, eigenvalues_below
+
+    for res in (auto, strict):
+        fresh = eigenvalues_below(evaluate(res.model, res.x, 1.0, 1.0).hess, _saddle_threshold(res.model)[0],
+                                  LINEAR_SOLVERS[res.linear_solver])
+        assert res.stability["final_below_threshold"] == fresh
 
 
 def test_cholmod_folds_to_the_same_equilibrium_as_qdldl(pair):
