@@ -150,6 +150,10 @@ def test_saddle_is_detected_and_left():
     assert counted is not None or n == 2
     if counted is not None:
         assert counted == eigenvalues_below(evaluate(model, x2, 0, 0).hess, _saddle_threshold(model)[0]) == 0
+    # with one escape allowed the state it reaches is not counted again: no count is returned
+    x1, res1, n1, counted1 = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0,
+                                             deadline=None, max_escapes=1)
+    assert n1 == 1 and res1.success and counted1 is None
     # post-buckling (small-amplitude elastica): the membrane strain stays at eps_c and the
     # rest of the shortening, (eps - eps_c) L = (pi A / L)^2 L / 4, is taken by the sine
     # mode: A = (2 L / pi) sqrt(eps - eps_c).  Measured 1.5% above (nonlinear terms, mesh).

@@ -51,6 +51,32 @@ def test_stable_symmetric_state_stays_a_half_model(pair):
     assert half.stability == {"checked_stages": 10, "final_below_threshold": 0}
 
 
+def test_the_final_saddle_count_is_the_last_stage_s(pair, monkeypatch):
+    """After the last stage the count of eigenvalues below the saddle threshold comes from
+    that stage's check when it counted at the returned state (one LDL^T factorisation fewer
+    per run); it equals a fresh count there."""
+    import sim.simulate  # noqa: F401  (the module, for its global eigenvalues_below)
+    from sim.assembly import evaluate
+
+    module = sys.modules["sim.simulate"]
+    p, half, _ = pair
+    calls = []
+    counter = module.eigenvalues_below
+
+    def counting(H, threshold, new_solver=None):
+        calls.append(H.shape[0])
+        return counter(H, threshold, new_solver) if new_solver is not None else counter(H, threshold)
+
+    monkeypatch.setattr(module, "eigenvalues_below", counting)
+    res = simulate(p, h_mm=5.0, half=True, mirror_check=False)
+    assert res.success and res.saddle_escapes == 0
+    # one count per stage's check and none after: the state the last check counted is final
+    assert len(calls) == res.stability["checked_stages"] == 10
+    fresh = counter(evaluate(res.model, res.x, 1.0, 1.0).hess, module._saddle_threshold(res.model)[0])
+    assert res.stability["final_below_threshold"] == fresh == 0
+    assert np.array_equal(res.x, half.x)  # the mirror check does not move this stable state
+
+
 def test_checks_too_large_to_run_are_recorded_and_warned(pair):
     """Above ``max_dofs_stability`` the saddle test and the mirror check do not run (the
     CLI's medium --holes on the paper's N=13 l=60 w=14.3: 24k DOFs in the half model, 48k in
