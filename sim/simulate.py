@@ -236,6 +236,18 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     symmetry = {"checked_stages": 0, "broken": False} if (mirror_check and model.is_half) else None
     stability = {"checked_stages": 0} if check_stability else None
     counted = None  # eigenvalues below the saddle threshold at x, where the stage's check counted them
+
+    def escape(x):
+        """The stage's saddle test and escapes (:func:`_escape_saddles`) on the current model,
+        with their iterations, escapes and count taken into the run's."""
+        nonlocal nit, escapes, res, counted
+        x, r, esc, counted = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline, solver)
+        escapes += esc
+        if r is not None:
+            nit += r.nit
+            res = r
+        return x
+
     for stage in stages:
         todo = [stage]
         depth = 0
@@ -259,12 +271,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                 stability["skipped"] = f"{model.n_dofs} DOFs, more than max_dofs_stability = {max_dofs_stability}"
             elif check_stability:
                 stability["checked_stages"] += 1
-                x, r2, esc, counted = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline,
-                                                      solver)
-                escapes += esc
-                if r2 is not None:
-                    nit += r2.nit
-                    res = r2
+                x = escape(x)
             if mirror_check and model.is_half and check_stability and 2 * model.n_dofs > max_dofs_stability:
                 symmetry["skipped"] = (f"the full model (~{2 * model.n_dofs} DOFs) is larger than "
                                        f"max_dofs_stability = {max_dofs_stability}")
@@ -286,12 +293,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     # the state reached in the full model is tested like any stage's: Newton
                     # from the pushed state can stop on another saddle (before 2026-12-14 it
                     # was not tested, and at the last stage nothing followed it)
-                    x, r3, esc, counted = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline,
-                                                          solver)
-                    escapes += esc
-                    if r3 is not None:
-                        nit += r3.nit
-                        res = r3
+                    x = escape(x)
         stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": res.nit,
                            "residual": res.residual_norm, "success": res.success})
         log.info("stage central %3.0f%% transverse %3.0f%%: %s (%d its)", 100 * stage[0], 100 * stage[1],
@@ -311,8 +313,6 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
                                    elapsed=time.perf_counter() - t_start, start=start_info)
     test_final = stability is not None and res.success and model.n_dofs <= max_dofs_stability
-    if not (test_final and prev == (1.0, 1.0)):
-        counted = None
     ev = evaluate(model, x, 1.0, 1.0, order=2 if test_final and counted is None else 0)
     if test_final:
         # the inertia of H - threshold I counts every eigenvalue below the saddle threshold:
