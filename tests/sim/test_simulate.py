@@ -74,7 +74,8 @@ def test_the_final_saddle_count_is_the_last_stage_s(pair, monkeypatch):
     assert len(calls) == res.stability["checked_stages"] == 10
     fresh = counter(evaluate(res.model, res.x, 1.0, 1.0).hess, module._saddle_threshold(res.model)[0])
     assert res.stability["final_below_threshold"] == fresh == 0
-    assert np.array_equal(res.x, half.x)  # the mirror check does not move this stable state
+    # the same state as the fixture's run with the mirror check (which keeps this stable state)
+    assert np.array_equal(res.x, half.x)
 
 
 def test_checks_too_large_to_run_are_recorded_and_warned(pair):
