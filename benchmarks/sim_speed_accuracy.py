@@ -1,7 +1,8 @@
 """Speed and accuracy of the accordion simulator versus mesh resolution.
 
-For a few geometries and resolutions: R, wall time, DOFs, Newton iterations and the share
-of time in the sparse linear solver; a log-log chart of time against DOFs and of R against
+For a few geometries and resolutions: R, wall time, DOFs, Newton iterations (every solve,
+escapes' discarded signs included) and the shares of time in Newton's sparse linear solver
+and in the stability tests (saddle tests, mirror checks); a log-log chart of time against DOFs and of R against
 element size.  Writes benchmarks/results/sim_speed_accuracy.csv and .png.
 
     .venv/bin/python benchmarks/sim_speed_accuracy.py [--quick] [--timeout S]
@@ -53,6 +54,7 @@ def run_one(geom, label, resolution, h_rel, timeout):
             "n_dofs": res.model.n_dofs, "converged": res.success, "R_mm": R, "wall_s": wall,
             "newton_iterations": res.newton_iterations, "solver_s": res.t_solve, "assembly_s": res.t_eval,
             "solver_share": res.t_solve / wall if wall > 0 else math.nan,
+            "stability_s": res.t_stability, "stability_share": res.t_stability / wall if wall > 0 else math.nan,
             "model": "half" if res.model.is_half else "full",
             "symmetry_broken_at": (res.symmetry or {}).get("stage")}
 
@@ -90,22 +92,29 @@ def _plot(rows):
         if not sel:
             continue
         lab = f"N={key[0]} l={key[1]:g} w={key[2]:g}"
+        sel.sort(key=lambda r: r["n_dofs"])
         d = np.array([r["n_dofs"] for r in sel])
         t = np.array([r["wall_s"] for r in sel])
         ax1.loglog(d, t, "o-", label=lab)
         ax2.plot([r["h_max_mm"] / r["w_mm"] for r in sel], [r["R_mm"] for r in sel], "o-", label=lab)
-        ax3.semilogx(d, [100 * r["solver_share"] for r in sel], "o-", label=lab)
+        (line,) = ax3.semilogx(d, [100 * r["solver_share"] for r in sel], "o-", label=lab)
+        ax3.semilogx(d, [100 * r["stability_share"] for r in sel], "s--", color=line.get_color())
     ax1.set_xlabel("free DOFs")
     ax1.set_ylabel("wall time (s)")
     ax1.set_title("time vs DOFs (2 shared cores)")
     ax1.legend(fontsize=7)
     ax2.set_xscale("log")
+    from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
+
+    ax2.xaxis.set_major_locator(FixedLocator([0.1, 0.2, 0.5, 1.0, 2.0, 5.0]))
+    ax2.xaxis.set_major_formatter(ScalarFormatter())
+    ax2.xaxis.set_minor_formatter(NullFormatter())
     ax2.set_xlabel("largest element size / w (coarse: one cell per face)")
     ax2.set_ylabel("R (mm)")
     ax2.set_title("R vs resolution")
     ax3.set_xlabel("free DOFs")
-    ax3.set_ylabel("time in the sparse LDL^T solver (%)")
-    ax3.set_title("linear solver share of wall time")
+    ax3.set_ylabel("share of wall time (%)")
+    ax3.set_title("Newton's linear solver (solid), stability tests (dashed)")
     fig.tight_layout()
     fig.savefig(OUT / "sim_speed_accuracy.png")
 

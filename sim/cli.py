@@ -453,6 +453,7 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
         "stages": res.stages,
         "time_linear_solver_s": res.t_solve,
         "time_assembly_s": res.t_eval,
+        "time_stability_s": res.t_stability,
         "stability": res.stability,
         "warnings": list(m.warnings) + ([] if m.success else [m.message]) + _unchecked(res),
     })

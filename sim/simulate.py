@@ -15,6 +15,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,17 +54,26 @@ class SimResult:
     success : bool
     message : str
     newton_iterations : int
+        Every Newton iteration done: the stages' solves (failed ones before a stage was split
+        included), both signs of every push off a saddle, and the full model's solves after a
+        mirror check (before 2026-12-14, fifteenth session: only the stages' and the kept solve
+        of a stage's last escape or mirror switch).
     residual_norm : float, N
     energy : dict
         N mm by kind, for the whole sheet (a half model's energy doubled).
     stages : list of dict
-        Per stage: s_central, s_transverse, nit, residual, success.
+        Per stage: s_central, s_transverse, nit (every Newton iteration the stage took, as in
+        ``newton_iterations``; before 2026-12-14 the iterations of its last solve), residual,
+        success.
     saddle_escapes : int
     t_solve, t_eval, elapsed : float, s
+        Newton's time in the linear solver and in evaluations, over every solve counted in
+        ``newton_iterations`` (not the saddle tests'), and the wall time of the run.
     start : dict or None
         When the folding started from another mesh's equilibrium (``simulate(start=...)``,
-        mesh sequencing): that mesh's ``n_dofs`` and ``h_min_mm``, and ``fallback`` True when
-        Newton did not converge from it and the protocol was run from flat instead.
+        mesh sequencing): that mesh's ``n_dofs`` and ``h_min_mm``, the start's own
+        ``newton_iterations`` and ``elapsed_s`` (not in this result's), and ``fallback`` True
+        when Newton did not converge from it and the protocol was run from flat instead.
     symmetry : dict or None
         For a half model: its mirror-symmetric states checked in the full model after every
         stage (:func:`_mirror_check`): ``checked_stages``, ``broken`` and, when the symmetric
@@ -84,6 +94,11 @@ class SimResult:
         was, and ``final_below_threshold``: how many eigenvalues of the final state's Hessian lie
         below the saddle threshold (:func:`eigenvalues_below`; 0: a minimum up to that
         tolerance; -1: not known; absent when the final state was not tested).
+    t_stability : float, s
+        Time in the stability tests: the saddle tests after the stages and of the final state
+        (inertia counts, eigen-solves and their Hessians) and the mirror checks (the mirror
+        image, the full model's Hessian, its inertia and eigen-solves), not the Newton solves
+        that leave a saddle (those are in ``t_solve`` and ``t_eval``).
     """
 
     pattern: Pattern
@@ -104,6 +119,7 @@ class SimResult:
     start: dict | None = None
     linear_solver: str = "qdldl"
     stability: dict | None = None
+    t_stability: float = 0.0
 
     def __bool__(self) -> bool:
         return bool(self.success)
@@ -213,7 +229,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
 
         x = transfer_state(start.x, start.mesh, mesh, pattern, model.fixed)
         stages = [(1.0, 1.0)]
-        start_info = {"n_dofs": int(start.model.n_dofs), "h_min_mm": float(start.mesh.h_min), "fallback": False}
+        start_info = {"n_dofs": int(start.model.n_dofs), "h_min_mm": float(start.mesh.h_min), "fallback": False,
+                      "newton_iterations": int(start.newton_iterations), "elapsed_s": float(start.elapsed)}
     else:
         rng = np.random.default_rng(seed)
         x = mesh.vertices.copy()
@@ -227,7 +244,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              pattern.w, "half" if model.is_half else "full", mesh.n_vertices, model.n_dofs)
     stages_log = []
     nit = 0
-    t_solve = t_eval = 0.0
+    t_solve = t_eval = t_check = 0.0
     escapes = 0
     prev = (0.0, 0.0)
     res: NewtonResult | None = None
@@ -237,26 +254,38 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     stability = {"checked_stages": 0} if check_stability else None
     counted = None  # eigenvalues below the saddle threshold at x, where the stage's check counted them
 
+    def count(done):
+        """Every Newton solve's iterations and times into the run's and the stage's (before
+        2026-12-14, fifteenth session, the discarded sign of a push, the first of two escapes and
+        every escape's solver and evaluation times were not counted)."""
+        nonlocal nit, t_solve, t_eval, stage_nit
+        for r in done:
+            nit += r.nit
+            stage_nit += r.nit
+            t_solve += r.t_solve
+            t_eval += r.t_eval
+
     def escape(x):
         """The stage's saddle test and escapes (:func:`_escape_saddles`) on the current model,
-        with their iterations, escapes and count taken into the run's."""
-        nonlocal nit, escapes, res, counted
-        x, r, esc, counted = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline, solver)
-        escapes += esc
-        if r is not None:
-            nit += r.nit
-            res = r
-        return x
+        with their iterations, times, escapes and count taken into the run's."""
+        nonlocal escapes, res, counted, t_check
+        out = _escape_saddles(model, x, target, gtol, max_iter, max_step, deadline, solver)
+        escapes += out.escapes
+        counted = out.n_below
+        t_check += out.t_check
+        count(out.done)
+        if out.res is not None:
+            res = out.res
+        return out.x
 
     for stage in stages:
         todo = [stage]
         depth = 0
+        stage_nit = 0
         while todo:
             target = todo.pop(0)
             res = _solve_stage(model, x, target, gtol, max_iter, max_step, deadline, solver)
-            nit += res.nit
-            t_solve += res.t_solve
-            t_eval += res.t_eval
+            count([res])
             if not res.success and depth < 3 and "timeout" not in res.message and start is None:
                 depth += 1
                 log.info("  stage %s failed (%s); splitting it", _fmt(target), res.message)
@@ -278,15 +307,14 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             elif mirror_check and model.is_half and check_stability:
                 full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
                 symmetry["checked_stages"] += 1
-                xf, info, r2 = _mirror_check(model, x, full, target, gtol, max_iter, _max_step(full.mesh, pattern),
-                                             deadline, new_solver)
+                xf, info, r2, done, dt = _mirror_check(model, x, full, target, gtol, max_iter,
+                                                       _max_step(full.mesh, pattern), deadline, new_solver)
                 symmetry["last_check"] = info
+                count(done)
+                t_check += dt
                 if r2 is not None:  # the symmetric path is a saddle: fold on in the full model
                     symmetry.update(info)
                     model, mesh, x, res = full, full.mesh, r2.x.reshape(-1, 3), r2
-                    nit += r2.nit
-                    t_solve += r2.t_solve
-                    t_eval += r2.t_eval
                     escapes += 1
                     solver = new_solver()
                     max_step = _max_step(mesh, pattern)
@@ -294,10 +322,10 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     # from the pushed state can stop on another saddle (before 2026-12-14 it
                     # was not tested, and at the last stage nothing followed it)
                     x = escape(x)
-        stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": res.nit,
+        stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": stage_nit,
                            "residual": res.residual_norm, "success": res.success})
         log.info("stage central %3.0f%% transverse %3.0f%%: %s (%d its)", 100 * stage[0], 100 * stage[1],
-                 res.message, res.nit)
+                 res.message, stage_nit)
         if not res.success:
             x = res.x.reshape(-1, 3)
             break
@@ -311,6 +339,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                          linear_solver=linear_solver)
         start_info["fallback"] = True
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
+                                   t_solve=again.t_solve + t_solve, t_eval=again.t_eval + t_eval,
+                                   t_stability=again.t_stability + t_check,
                                    elapsed=time.perf_counter() - t_start, start=start_info)
     test_final = stability is not None and res.success and model.n_dofs <= max_dofs_stability
     ev = evaluate(model, x, 1.0, 1.0, order=2 if test_final and counted is None else 0)
@@ -323,14 +353,17 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         # left no saddle, or found one it could not leave) that count is the final one: the
         # same Hessian and factorisation (before 2026-12-14, fourteenth session, it was
         # factored once more)
-        stability["final_below_threshold"] = (counted if counted is not None else
-                                              eigenvalues_below(ev.hess, _saddle_threshold(model)[0], new_solver))
+        if counted is None:
+            t0 = time.perf_counter()
+            counted = eigenvalues_below(ev.hess, _saddle_threshold(model)[0], new_solver)
+            t_check += time.perf_counter() - t0
+        stability["final_below_threshold"] = counted
     factor = 2.0 if model.is_half else 1.0
     energy = {kk: factor * v for kk, v in ev.by_kind.items()}
     energy["total"] = factor * ev.energy
     return SimResult(pattern, mesh, model, np.asarray(x).reshape(-1, 3), bool(res.success), res.message,
                      nit, res.residual_norm, energy, stages_log, escapes, t_solve, t_eval,
-                     time.perf_counter() - t_start, symmetry, start_info, linear_solver, stability)
+                     time.perf_counter() - t_start, symmetry, start_info, linear_solver, stability, t_check)
 
 
 #: holes meshes: the largest change of an edge's end-to-end vector per Newton step, as a
@@ -533,35 +566,67 @@ def lowest_below(H, threshold: float, new_solver=None):
     return lam, v, n_below
 
 
+def _push_both_ways(model, x, v, hmin, stage, gtol, max_iter, max_step, deadline, solver):
+    """Newton at this stage from ``x`` pushed along the mode ``v`` by 0.1 ``hmin`` at its
+    largest component, both signs: returns (the converged solve of lower energy or None, every
+    NewtonResult done - for the run's iteration and time counts)."""
+    v = v / np.max(np.abs(v)) * 0.1 * hmin
+    best = None
+    done = []
+    for sgn in (1.0, -1.0):
+        r = _solve_stage(model, np.asarray(x).ravel() + sgn * v, stage, gtol, max_iter, max_step, deadline, solver)
+        done.append(r)
+        if r.success and (best is None or r.energy < best.energy):
+            best = r
+    return best, done
+
+
+class Escapes(NamedTuple):
+    """Outcome of :func:`_escape_saddles`."""
+
+    #: (n, 3) state reached
+    x: np.ndarray
+    #: NewtonResult of the last escape, None without one
+    res: NewtonResult | None
+    #: saddles left
+    escapes: int
+    #: eigenvalues below the saddle threshold at ``x``; None where they were not counted there
+    #: (after the last escape allowed)
+    n_below: int | None
+    #: every NewtonResult done (both signs of each push), for the run's counts
+    done: list
+    #: seconds in the saddle tests (inertia counts, eigen-solves, their Hessians)
+    t_check: float
+
+
 def _escape_saddles(model, x, stage, gtol, max_iter, max_step, deadline, solver=None, max_escapes=2):
     """Leave up to ``max_escapes`` saddles at this stage (:func:`saddle_mode`, then Newton
-    from the state pushed along the mode, both signs, the lower energy kept).
+    from the state pushed along the mode, both signs, the lower energy kept:
+    :func:`_push_both_ways`).
 
-    Returns (state, NewtonResult of the last escape or None, escapes made, number of
-    eigenvalues below the saddle threshold at the returned state - None where it was not
-    counted there: after the last escape allowed)."""
+    Returns :class:`Escapes`."""
     escapes = 0
     res = None
     n_below = None
+    done = []
+    t_check = 0.0
     threshold, hmin = _saddle_threshold(model)
     for _ in range(max_escapes):
+        t0 = time.perf_counter()
         lam, v, n_below = saddle_mode(model, x, stage, threshold, type(solver) if solver is not None else None)
+        t_check += time.perf_counter() - t0
         if not (lam < threshold) or v is None:
             break
         log.info("  negative curvature (lowest eigenvalue %.3g N/mm): leaving the saddle", lam)
-        v = v / np.max(np.abs(v)) * 0.1 * hmin
-        best = None
-        for sgn in (1.0, -1.0):
-            r = _solve_stage(model, x.ravel() + sgn * v, stage, gtol, max_iter, max_step, deadline, solver)
-            if r.success and (best is None or r.energy < best.energy):
-                best = r
+        best, tried = _push_both_ways(model, x, v, hmin, stage, gtol, max_iter, max_step, deadline, solver)
+        done += tried
         if best is None:
             break
         x = best.x.reshape(-1, 3)
         res = best
         escapes += 1
         n_below = None  # a new state, not counted yet
-    return x, res, escapes, n_below
+    return Escapes(x, res, escapes, n_below, done, t_check)
 
 
 def _mirror_image(model: Model, x: np.ndarray, full: Model) -> np.ndarray:
@@ -593,30 +658,28 @@ def _mirror_check(model, x, full, stage, gtol, max_iter, max_step, deadline, new
     pushed along that mode (both signs) and re-solved in the full model at this stage, and the
     full state is kept when its energy is lower.
 
-    Returns (mirror-completed state, info dict, NewtonResult of the full model or None).
+    Returns (mirror-completed state, info dict, NewtonResult of the full model or None, every
+    NewtonResult done in the full model, seconds in the test: the mirror image, the full
+    Hessian, its inertia and eigen-solves).
     """
+    t0 = time.perf_counter()
     xf = _mirror_image(model, x, full)
     ev = evaluate(full, xf, stage[0], stage[1], order=2)
     n_neg = new_solver().negative_pivots(ev.hess)  # -1: inertia unknown, ask the eigenvalue
     info = {"stage": [float(stage[0]), float(stage[1])], "negative_pivots": n_neg}
     if n_neg == 0:
-        return xf, info, None
+        return xf, info, None, [], time.perf_counter() - t0
     threshold, hmin = _saddle_threshold(full)
     lam, v, n_below = lowest_below(ev.hess, threshold, new_solver)  # the Hessian evaluated above
     info.update({"lowest_eigenvalue_full_N_per_mm": None if math.isnan(lam) else lam,
                  "threshold_N_per_mm": threshold, "below_threshold": n_below})
     if not (lam < threshold) or v is None:
-        return xf, info, None
+        return xf, info, None, [], time.perf_counter() - t0
     log.info("  stage %s: the symmetric state is a saddle of the whole sheet (lowest eigenvalue %.3g N/mm): "
              "folding on in the full model", _fmt(stage), lam)
-    v = v / np.max(np.abs(v)) * 0.1 * hmin
-    best = None
-    solver = new_solver()
-    for sgn in (1.0, -1.0):
-        r = _solve_stage(full, xf.ravel() + sgn * v, stage, gtol, max_iter, max_step, deadline, solver)
-        if r.success and (best is None or r.energy < best.energy):
-            best = r
+    t_check = time.perf_counter() - t0
+    best, done = _push_both_ways(full, xf, v, hmin, stage, gtol, max_iter, max_step, deadline, new_solver())
     if best is None or not best.energy < ev.energy:
-        return xf, info, None
+        return xf, info, None, done, t_check
     info.update({"broken": True, "energy_symmetric_Nmm": float(ev.energy), "energy_Nmm": float(best.energy)})
-    return xf, info, best
+    return xf, info, best, done, t_check

@@ -139,9 +139,12 @@ def test_saddle_is_detected_and_left():
         assert lam_s == pytest.approx(lam, rel=1e-8)
         np.testing.assert_allclose(v_s, v, atol=1e-8)
     e_flat = evaluate(model, x, 0, 0, 0).energy
-    x2, res, n, counted = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0,
-                                          deadline=None)
-    assert n >= 1 and res.success
+    x2, res, n, counted, done, t_check = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200,
+                                                         max_step=1.0, deadline=None)
+    assert n >= 1 and res.success and t_check > 0
+    # every solve it did is handed back for the run's counts: both signs of each push, the
+    # kept one among them
+    assert len(done) == 2 * n and any(r is res for r in done[-2:])
     assert evaluate(model, x2, 0, 0, 0).energy < e_flat
     # the count it returns is the inertia at the state it returns (None: not counted there,
     # only after the last escape allowed)
@@ -151,8 +154,8 @@ def test_saddle_is_detected_and_left():
     if counted is not None:
         assert counted == eigenvalues_below(evaluate(model, x2, 0, 0).hess, _saddle_threshold(model)[0]) == 0
     # with one escape allowed the state it reaches is not counted again: no count is returned
-    x1, res1, n1, counted1 = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0,
-                                             deadline=None, max_escapes=1)
+    x1, res1, n1, counted1, *_ = _escape_saddles(model, x, (0.0, 0.0), gtol=1e-9, max_iter=200, max_step=1.0,
+                                                deadline=None, max_escapes=1)
     assert n1 == 1 and res1.success and counted1 is None
     # post-buckling (small-amplitude elastica): the membrane strain stays at eps_c and the
     # rest of the shortening, (eps - eps_c) L = (pi A / L)^2 L / 4, is taken by the sine

@@ -146,6 +146,37 @@ def test_symmetric_saddle_is_left_in_the_full_model():
         assert res.stability["final_below_threshold"] == fresh
 
 
+def test_every_newton_solve_is_counted(monkeypatch):
+    """``newton_iterations``, the stages' ``nit`` and the solver and evaluation times add up
+    every Newton solve the run did: on N=5 l=30 w=14.3 Psi0=140 deg at h = w/1.5 the mirror
+    check pushes the symmetric saddle both ways in the full model, and the stages' saddle
+    tests escape too.  Before 2026-12-14 (fifteenth session) the discarded sign of every push,
+    the first of a stage's two escapes and the escapes' times were not counted."""
+    import sim.simulate  # noqa: F401  (the module, for its global _solve_stage)
+
+    module = sys.modules["sim.simulate"]
+    done = []
+    solve_stage = module._solve_stage
+
+    def recording(*args, **kwargs):
+        r = solve_stage(*args, **kwargs)
+        done.append(r)
+        return r
+
+    monkeypatch.setattr(module, "_solve_stage", recording)
+    p = Pattern.from_mm_deg(5, 30.0, 14.3, psi0_deg=140.0)
+    res = simulate(p, h_mm=14.3 / 1.5)
+    assert res.success and res.symmetry["broken"]
+    pushes = 2 * res.saddle_escapes  # every escape and the mirror switch solve both signs
+    assert len(done) >= len(res.stages) + pushes
+    assert res.newton_iterations == sum(r.nit for r in done) == sum(s["nit"] for s in res.stages)
+    assert res.t_solve == pytest.approx(sum(r.t_solve for r in done), rel=1e-12)
+    assert res.t_eval == pytest.approx(sum(r.t_eval for r in done), rel=1e-12)
+    # the stability tests' time is apart from Newton's, and the parts fit in the wall time
+    assert res.t_stability > 0
+    assert res.t_solve + res.t_eval + res.t_stability < res.elapsed
+
+
 def test_cholmod_folds_to_the_same_equilibrium_as_qdldl(pair):
     # a pattern with one equilibrium near the protocol's path: the solvers differ by rounding only
     pytest.importorskip("cvxopt")

@@ -104,7 +104,7 @@ def test_dask_local_cluster_gives_identical_records(tmp_path):
         pa, sa, ra = a[k]
         pb, sb, rb = b[k]
         assert pa == pb and sa == sb
-        for key in ("time_linear_solver_s", "time_assembly_s"):  # wall times differ, physics does not
+        for key in ("time_linear_solver_s", "time_assembly_s", "time_stability_s"):  # wall times differ, physics not
             ra.pop(key, None)
             rb.pop(key, None)
         assert ra == rb

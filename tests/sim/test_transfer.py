@@ -89,7 +89,8 @@ def test_a_sequenced_start_reaches_the_protocols_equilibrium(sequenced):
     # 152 for the protocol from flat
     _, coarse, seq, proto = sequenced
     assert seq.success and proto.success
-    assert seq.start == {"n_dofs": coarse.model.n_dofs, "h_min_mm": coarse.mesh.h_min, "fallback": False}
+    assert seq.start == {"n_dofs": coarse.model.n_dofs, "h_min_mm": coarse.mesh.h_min, "fallback": False,
+                         "newton_iterations": coarse.newton_iterations, "elapsed_s": coarse.elapsed}
     assert measure_R(seq)[0].R == pytest.approx(measure_R(proto)[0].R, rel=1e-5)
     assert seq.energy["total"] == pytest.approx(proto.energy["total"], rel=1e-7)
     assert seq.newton_iterations < proto.newton_iterations / 5
@@ -122,6 +123,9 @@ def test_a_holes_mesh_started_from_the_mesh_without_holes_reaches_the_protocols_
     res = simulate(p, sizes=(r / 3, p.w / 3), half=True, holes=True, mirror_check=False, start=plain)
     assert plain.success and res.success and res.start["fallback"] is False
     assert res.start["n_dofs"] == plain.model.n_dofs
+    # the start's own work is reported with it, apart from this mesh's
+    assert res.start["newton_iterations"] == plain.newton_iterations > 0
+    assert res.start["elapsed_s"] == plain.elapsed
     assert measure_R(res)[0].R == pytest.approx(measure_R(coarse)[0].R, rel=1e-5)
     assert res.energy["total"] == pytest.approx(coarse.energy["total"], rel=1e-7)
     assert res.newton_iterations < coarse.newton_iterations / 5
