@@ -296,6 +296,36 @@ class OutputDir:
         self._written.append(name)
         return dest
 
+    def read_owned(self, name: str) -> bytes | None:
+        """The bytes of ``name`` when an earlier run of creaselab wrote it here (listed in the
+        manifest), else None (also without --out)."""
+        if self.root is None or name not in self._owned:
+            return None
+        try:
+            return (self.root / name).read_bytes()
+        except OSError:
+            return None
+
+    def remove(self, name: str) -> None:
+        """Delete ``name`` if creaselab wrote it here, and drop it from the manifest (a
+        command's scratch files once its results are written: simulate-accordion's stage
+        checkpoints).  Files creaselab did not write are never touched."""
+        if self.root is None or name not in self._owned:
+            return
+        try:
+            (self.root / name).unlink(missing_ok=True)
+        except OSError as exc:
+            raise CommandError(f"cannot remove {self.root / name}: {exc.strerror}") from None
+        self._owned.discard(name)
+        try:
+            atomic_write_text(self.root / MANIFEST, json.dumps({"files": sorted(self._owned)}, indent=1))
+        except OSError as exc:
+            raise CommandError(f"cannot write into {self.root}: {exc.strerror}") from None
+
+    def owned(self, prefix: str = "") -> list[str]:
+        """Names creaselab wrote here (per the manifest) that start with ``prefix``."""
+        return sorted(n for n in getattr(self, "_owned", ()) if n.startswith(prefix))
+
     def resumable(self, name: str, key: str | None) -> dict | None:
         """The JSON result ``name`` of an earlier run with the same ``key``, if any.
 
@@ -354,7 +384,7 @@ def run(
     handler: Callable[[argparse.Namespace, OutputDir], dict],
     argv: Sequence[str] | None = None,
     inputs: Callable[[argparse.Namespace], Iterable] = lambda a: (),
-    resumable: bool = False,
+    resumable: bool | Callable[[argparse.Namespace], bool] = False,
 ) -> int:
     """Parse arguments, run a command, report per the conventions; return the exit code.
 
@@ -368,10 +398,16 @@ def run(
     argv : list of str, optional
     inputs : callable
         ``inputs(args)`` lists input paths that ``--out`` must never overwrite.
-    resumable : bool
-        The command resumes a stopped run (batches): a SIGTERM's error line says to rerun it.
+    resumable : bool or callable
+        The command resumes a stopped run (batches; ``simulate-accordion --out``): a SIGTERM's
+        error line says to rerun it.  A callable decides from the parsed arguments.
     """
-    stopped = "terminated (SIGTERM)" + ("; rerun the same command to resume" if resumable else "")
+    args = None
+
+    def stopped_line() -> str:
+        can = resumable(args) if callable(resumable) and args is not None else resumable is True
+        return "terminated (SIGTERM)" + ("; rerun the same command to resume" if can else "")
+
     argv = list(sys.argv[1:] if argv is None else argv)
     want_json = "--json" in argv
     debug = "--debug" in argv
@@ -398,7 +434,7 @@ def run(
     except KeyboardInterrupt:
         return _fail("interrupted", 130, want_json)
     except _Terminated:
-        return _fail(stopped, 128 + signal.SIGTERM, want_json)
+        return _fail(stopped_line(), 128 + signal.SIGTERM, want_json)
     except MemoryError:
         return _fail("out of memory: try a smaller input or a coarser setting", EXIT_ANALYSIS, want_json)
     except Exception as exc:  # noqa: BLE001 - the contract forbids tracebacks
@@ -406,7 +442,7 @@ def run(
         if signalled is KeyboardInterrupt:
             return _fail("interrupted", 130, want_json)
         if signalled is _Terminated:
-            return _fail(stopped, 128 + signal.SIGTERM,
+            return _fail(stopped_line(), 128 + signal.SIGTERM,
                          want_json)
         if debug:
             raise

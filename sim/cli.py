@@ -52,7 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=positive_int, default=5,
                    help="folding increments per crease family (5: 20%%)")
     p.add_argument("--max-iter", type=positive_int, default=500, help="Newton iterations per stage (500)")
-    p.add_argument("--timeout", type=positive_float, default=None, help="wall-clock limit of the folding, s")
+    p.add_argument("--timeout", type=positive_float, default=None,
+                   help="wall-clock limit of the folding, s; with --out the finished stages are kept "
+                   "there and the same command run again resumes from them")
     p.add_argument("--seed", type=int, default=0, help="seed of the out-of-plane imperfection")
     p.add_argument("--holes", action="store_true",
                    help="holes of radius r = sqrt(2) S0 at the vertices (as in the paper; needs 4 r <= w); the "
@@ -81,7 +83,26 @@ def _simulate_kw(args, pattern, half) -> dict:
     eps = thermal_crease_strain(pattern.psi0, pattern.t, pattern.S0) if args.thermal_creases else 0.0
     return {"half": half, "k": args.k_N, "n_steps": args.steps, "mirror_check": args.model == "auto",
             "max_iter": args.max_iter, "seed": args.seed, "holes": args.holes, "crease_strain": eps,
-            "linear_solver": args.linear_solver}
+            "linear_solver": args.linear_solver, "checkpoint": getattr(args, "checkpoint", None)}
+
+
+#: names of the stage checkpoints simulate-accordion keeps in --out DIR while it works
+#: (sim.simulate's ``checkpoint-<key>.npz``), removed once the results are written
+CHECKPOINT_PREFIX = "checkpoint-"
+
+
+def _checkpoint(out):
+    """Stage checkpoints in the --out folder (None without one): every simulation of the
+    command saves its finished stages there, and the same command run again resumes from them
+    (sim.checkpoint)."""
+    if out.root is None:
+        return None
+    from .checkpoint import Checkpoint
+
+    def save(name: str, data: bytes) -> None:
+        out.write_bytes(name, data)
+
+    return Checkpoint(out.read_owned, save)
 
 
 # --resolution auto: successive shell meshes (largest element h as a fraction of w, or a
@@ -388,14 +409,17 @@ def _handler(args, out) -> dict:
                              "x86-64 only): pip install pypardiso, or use --linear-solver qdldl") from None
     half = {"auto": None, "half": True, "full": False}[args.model]
     out.check(OUTPUT_FILES)  # before the work: a file we may not replace is refused now
+    args.checkpoint = _checkpoint(out)
     try:
         res, resolution, reason, h_mm, warning = _solve(pattern, args, half)
     except MeshTooLarge as exc:
         raise InputError(f"{exc}; --h-mm sets the largest element, a third of it at the creases") from None
     if not res.success:
+        hint = ("a larger --timeout (the same command again resumes from the last finished stage)"
+                if out.root is not None and "timeout" in res.message else "a larger --timeout")
         raise AnalysisError(f"the solver did not converge ({res.message}, residual {res.residual_norm:.3g} N "
                             f"after {res.newton_iterations} Newton iterations); try --steps 10, a larger "
-                            "--max-iter or --timeout, or "
+                            f"--max-iter, {hint}, or "
                             + ("a larger --h-mm (with --holes the creases' elements stay <= r/3)" if args.holes
                                else "a coarser --resolution"))
     result = summarize(res, resolution, reason, h_mm)
@@ -404,6 +428,8 @@ def _handler(args, out) -> dict:
     if warning:
         result["warnings"].append(warning)
     _write_outputs(res, result, out)
+    for name in out.owned(CHECKPOINT_PREFIX):  # the results are written: the stages' scratch goes
+        out.remove(name)
     return result
 
 
@@ -455,6 +481,7 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
         "time_assembly_s": res.t_eval,
         "time_stability_s": res.t_stability,
         "stability": res.stability,
+        "resumed": res.resumed,
         "warnings": list(m.warnings) + ([] if m.success else [m.message]) + _unchecked(res),
     })
     return out
@@ -522,7 +549,7 @@ def _write_outputs(res, result: dict, out) -> None:
 
 def main(argv=None) -> int:
     """Entry point of ``simulate-accordion``; returns the exit code."""
-    return run(_parser(), _handler, argv)
+    return run(_parser(), _handler, argv, resumable=lambda a: getattr(a, "out", None) is not None)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -23,6 +23,7 @@ from accordion.pattern import Pattern
 
 from .assembly import Model, build_model, evaluate
 from .boundary import rigid_constraints
+from .checkpoint import Checkpoint, pack, run_key, unpack
 from .mesh import Mesh, _hinges, accordion_mesh
 from .newton import LINEAR_SOLVERS, LDLSolver, NewtonResult, newton, resolve_linear_solver
 from .protocol import folding_stages, substages
@@ -99,6 +100,12 @@ class SimResult:
         (inertia counts, eigen-solves and their Hessians) and the mirror checks (the mirror
         image, the full model's Hessian, its inertia and eigen-solves), not the Newton solves
         that leave a saddle (those are in ``t_solve`` and ``t_eval``).
+    resumed : dict or None
+        When the run resumed from a checkpoint (``simulate(checkpoint=...)``): the stages the
+        checkpoint had finished (``stages_done``, ``of``) and the iterations and seconds spent
+        on them (``newton_iterations``, ``elapsed_s``).  The counts and times of the result
+        (``newton_iterations``, ``t_solve``, ``t_eval``, ``t_stability``, ``elapsed``) include
+        that earlier work; what a stopped process did after its last finished stage is lost.
     """
 
     pattern: Pattern
@@ -120,6 +127,7 @@ class SimResult:
     linear_solver: str = "qdldl"
     stability: dict | None = None
     t_stability: float = 0.0
+    resumed: dict | None = None
 
     def __bool__(self) -> bool:
         return bool(self.success)
@@ -150,7 +158,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              seed: int = 0, check_stability: bool = True, max_dofs_stability: int = 40000,
              model: Model | None = None, holes: bool = False, mirror_check: bool = True,
              crease_strain: float = 0.0, sizes: tuple[float, float] | None = None,
-             start: SimResult | None = None, linear_solver: str = "auto") -> SimResult:
+             start: SimResult | None = None, linear_solver: str = "auto",
+             checkpoint: Checkpoint | None = None) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -206,10 +215,16 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         than QDLDL at 4k DOFs, 5.4x at 24k and 6.6x at 34k
         (benchmarks/results/sim_linear_solvers.md).  Which one ran is
         ``SimResult.linear_solver``.
+    checkpoint : sim.checkpoint.Checkpoint, optional
+        Save the run after every stage it finishes and, when a checkpoint of a run with the
+        same arguments (everything but ``timeout``) is there, resume from it: the stages it
+        records are not folded again (:mod:`sim.checkpoint`; ``SimResult.resumed``).  Not
+        with a hand-made ``model``.
     """
     resolve_linear_solver(linear_solver)  # an unknown name: ValueError before any work
     t_start = time.perf_counter()
     deadline = None if timeout is None else t_start + timeout
+    hand_made = model is not None
     if model is not None:
         mirror_check = False  # a hand-made model: no full counterpart to build
     if start is not None:
@@ -253,6 +268,46 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     symmetry = {"checked_stages": 0, "broken": False} if (mirror_check and model.is_half) else None
     stability = {"checked_stages": 0} if check_stability else None
     counted = None  # eigenvalues below the saddle threshold at x, where the stage's check counted them
+    done_stages = 0
+    elapsed_before = 0.0
+    resumed = None
+    ck_name = ck_key = None
+    if checkpoint is not None and not hand_made:
+        ck_key = run_key(pattern, resolution, h_mm, half, k, n_steps, max_iter, imperfection, seed, check_stability,
+                         max_dofs_stability, holes, mirror_check, crease_strain, sizes, linear_solver,
+                         None if start is None else start.x, None if start is None else start.mesh.vertices)
+        ck_name = f"checkpoint-{ck_key[:24]}.npz"
+        snap = unpack(checkpoint.load(ck_name), ck_key)
+        if snap is not None:
+            xs, meta = snap
+            if meta["full"] and model.is_half:
+                model = full = make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
+                mesh = model.mesh
+                solver = new_solver()
+                max_step = _max_step(mesh, pattern)
+            x = xs.reshape(-1, 3)
+            done_stages = int(meta["done_stages"])
+            nit, escapes, counted = int(meta["nit"]), int(meta["escapes"]), meta["counted"]
+            t_solve, t_eval, t_check = meta["t_solve"], meta["t_eval"], meta["t_check"]
+            elapsed_before = meta["elapsed"]
+            prev = tuple(meta["prev"])
+            stages_log, symmetry, stability = meta["stages"], meta["symmetry"], meta["stability"]
+            res = NewtonResult(x.ravel(), bool(meta["success"]), meta["message"], 0, meta["residual"], math.nan)
+            resumed = {"stages_done": done_stages, "of": len(stages), "newton_iterations": nit,
+                       "elapsed_s": elapsed_before}
+            log.info("simulate: resuming from the checkpoint after stage %d of %d (%s)", done_stages, len(stages),
+                     _fmt(prev))
+
+    def save_checkpoint():
+        """The run after a finished stage, for a later call to resume from."""
+        if ck_name is None:
+            return
+        meta = {"full": full is not None and full is model, "done_stages": done_stages,
+                "nit": nit, "escapes": escapes, "counted": counted, "t_solve": t_solve, "t_eval": t_eval,
+                "t_check": t_check, "elapsed": elapsed_before + time.perf_counter() - t_start,
+                "prev": list(prev), "stages": stages_log, "symmetry": symmetry, "stability": stability,
+                "success": bool(res.success), "message": res.message, "residual": float(res.residual_norm)}
+        checkpoint.save(ck_name, pack(ck_key, x, meta))
 
     def count(done):
         """Every Newton solve's iterations and times into the run's and the stage's (before
@@ -278,7 +333,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             res = out.res
         return out.x
 
-    for stage in stages:
+    for stage in stages[done_stages:]:
         todo = [stage]
         depth = 0
         stage_nit = 0
@@ -329,6 +384,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         if not res.success:
             x = res.x.reshape(-1, 3)
             break
+        done_stages += 1
+        save_checkpoint()
     if start is not None and not res.success and "timeout" not in res.message:
         log.info("simulate: Newton did not converge from the start state (%s); folding from flat", res.message)
         left = None if deadline is None else deadline - time.perf_counter()
@@ -336,7 +393,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                          timeout=left, imperfection=imperfection, seed=seed, check_stability=check_stability,
                          max_dofs_stability=max_dofs_stability, model=model if not mirror_check else None,
                          holes=holes, mirror_check=mirror_check, crease_strain=crease_strain, sizes=sizes,
-                         linear_solver=linear_solver)
+                         linear_solver=linear_solver, checkpoint=checkpoint)
         start_info["fallback"] = True
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
                                    t_solve=again.t_solve + t_solve, t_eval=again.t_eval + t_eval,
@@ -363,7 +420,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     energy["total"] = factor * ev.energy
     return SimResult(pattern, mesh, model, np.asarray(x).reshape(-1, 3), bool(res.success), res.message,
                      nit, res.residual_norm, energy, stages_log, escapes, t_solve, t_eval,
-                     time.perf_counter() - t_start, symmetry, start_info, linear_solver, stability, t_check)
+                     elapsed_before + time.perf_counter() - t_start, symmetry, start_info, linear_solver, stability,
+                     t_check, resumed)
 
 
 #: holes meshes: the largest change of an edge's end-to-end vector per Newton step, as a

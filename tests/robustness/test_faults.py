@@ -116,3 +116,43 @@ def test_compare_batch_killed_and_resumed(photo_batch, tmp_path):
     RECORDS.append({"command": "compare.cli", "category": "faults", "case": f"--batch of 3 killed by SIGKILL after "
                     f"{done} row(s), rerun", "expected": "0/3", "exit": res.returncode,
                     "message": f"{done} resumed, {len(rows)} rows, none twice", "outcome": "pass"})
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
+def test_simulation_killed_and_resumed(tmp_path, sig):
+    """simulate-accordion --out killed part way resumes from its last finished stage when run
+    again, and ends in the uninterrupted run's equilibrium (sim/checkpoint.py)."""
+    from sim.cli import main
+
+    argv = ["--N", "5", "--l-mm", "30", "--w-mm", "14.3", "--psi0-deg", "140", "--h-mm", str(14.3 / 1.5),
+            "--json"]
+    ref_dir, out = tmp_path / "ref", tmp_path / "out"
+    assert main(argv + ["--out", str(ref_dir)]) == 0
+    ref = json.loads((ref_dir / "result.json").read_text())
+    cmd = [sys.executable, "-m", "sim.cli", *argv, "--out", str(out)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while not list(out.glob("checkpoint-*.npz")) and time.time() - t0 < 120 and proc.poll() is None:
+        time.sleep(0.02)
+    proc.send_signal(sig)
+    err = proc.communicate(timeout=60)[1]
+    rc = proc.returncode
+    if rc == 0:
+        pytest.skip("the run finished before the signal")  # (a signal a stage too late)
+    assert rc in ((-signal.SIGKILL,) if sig == signal.SIGKILL else (128 + signal.SIGTERM,)), (rc, err[-300:])
+    if sig == signal.SIGTERM:
+        assert "rerun the same command to resume" in err.strip().splitlines()[-1]
+    assert not (out / "result.json").exists()
+    res = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-800:]
+    d = json.loads(res.stdout)
+    assert "resuming from the checkpoint" in res.stderr and d["resumed"]["stages_done"] >= 1
+    assert d["R_mm"] == ref["R_mm"] and d["energy"] == ref["energy"]
+    assert d["newton_iterations"] == ref["newton_iterations"]
+    assert not list(out.glob("checkpoint-*")) and not [p for p in out.iterdir() if p.name.endswith(".tmp")]
+    RECORDS.append({"command": "sim.cli", "category": "faults",
+                    "case": f"simulate-accordion --out killed by {sig.name} after stage "
+                    f"{d['resumed']['stages_done']} of 10, rerun", "expected": "0", "exit": res.returncode,
+                    "message": "resumed; R, energies and iterations equal to the uninterrupted run's",
+                    "outcome": "pass"})

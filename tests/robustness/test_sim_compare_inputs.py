@@ -70,7 +70,9 @@ def test_compare_bad_sim_and_pattern(tmp_path):
     bad.write_text('{"nothing": 1}')
     run_cli(compare_main, [exp, "--N", "5", "--l-mm", "20", "--w-mm", "14", "--sim", bad], [exp, bad],
             category="bad input", case="compare-accordion: --sim not a simulation", expect={2})
-    run_cli(compare_main, [exp, "--sim", bad], [exp, bad], category="bad input",
+    # no --N/--l-mm/--w-mm, no <name>.pattern.json and no --sim to take the pattern from (with
+    # the bad --sim of above the --sim's own error came first, and the row said so)
+    run_cli(compare_main, [exp], [exp], category="bad input",
             case="compare-accordion: no pattern anywhere", expect={2})
     (tmp_path / "exp.pattern.json").write_text('{"N": "seven", "l_mm": 20, "w_mm": 14}')
     run_cli(compare_main, [exp, "--sim", bad], [exp, bad], category="untrusted files",

@@ -484,3 +484,28 @@ def test_a_zigzag_state_reports_no_R_and_no_regime():
     assert s["regime"] is None and "zig-zags" in s["regime_evidence"]["basis"]
     assert any("zig-zags" in w for w in s["warnings"])
     json.dumps(s)  # JSON-ready
+
+
+def test_a_timed_out_run_resumes_from_its_last_stage(tmp_path, capsys):
+    """With --out, a folding stopped by --timeout keeps its finished stages in the folder
+    (sim/checkpoint.py), and the same command resumes from them: the equilibrium of the
+    uninterrupted run, to the bit; the checkpoints go once the results are written."""
+    argv = ["--N", "5", "--l-mm", "30", "--w-mm", "14.3", "--psi0-deg", "140", "--h-mm", str(14.3 / 1.5), "--json"]
+    ref_dir, out = tmp_path / "ref", tmp_path / "o"
+    assert main(argv + ["--out", str(ref_dir)]) == 0
+    ref = json.loads(capsys.readouterr().out)
+    assert ref["resumed"] is None and not list(ref_dir.glob("checkpoint-*"))
+    # stop part way: a timeout a fraction of the folding's time
+    assert main(argv + ["--out", str(out), "--timeout", str(0.3 * ref["elapsed_s"])]) == 3
+    err = capsys.readouterr().err
+    assert "timeout" in err and "resumes from the last finished stage" in err
+    (ck,) = out.glob("checkpoint-*.npz")
+    assert main(argv + ["--out", str(out)]) == 0
+    cap = capsys.readouterr()
+    d = json.loads(cap.out)
+    assert "resuming from the checkpoint after stage" in cap.err
+    assert 1 <= d["resumed"]["stages_done"] < 10
+    assert d["R_mm"] == ref["R_mm"] and d["energy"] == ref["energy"] and d["crease_points"] == ref["crease_points"]
+    assert d["newton_iterations"] == ref["newton_iterations"] and d["stages"] == ref["stages"]
+    assert (out / "state.ply").read_bytes() == (ref_dir / "state.ply").read_bytes()
+    assert not ck.exists() and "checkpoint" not in (out / ".creaselab-manifest.json").read_text()
