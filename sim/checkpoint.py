@@ -6,9 +6,13 @@ symmetry and stability records, whether the half model was left for the full one
 name derived from every argument that shapes the folding path (:func:`run_key`).  A later
 call with the same arguments finds it and folds on from there; the stages it skips are the
 ones already done, so the equilibrium reached is the uninterrupted run's
-(``tests/sim/test_checkpoint.py`` checks it bit for bit).  ``simulate-accordion --out DIR``
-keeps its checkpoints in DIR until the command has written its results, so a run stopped by
-``--timeout``, SIGTERM or SIGKILL resumes when the same command is run again.
+(``tests/sim/test_checkpoint.py`` checks it bit for bit, with QDLDL and PARDISO: PARDISO's
+analysis - its scaling and matching depend on the matrix's values - is replayed on the very
+matrix the stopped run had analysed, which the checkpoint keeps).  The key includes a
+fingerprint of the code (:func:`code_fingerprint`): a checkpoint of other code is ignored.
+``simulate-accordion --out DIR`` keeps its checkpoints in DIR until the command has written
+its results, so a run stopped by ``--timeout``, SIGTERM or SIGKILL resumes when the same
+command is run again.
 
 Work done after the last finished stage is lost (a stage is the unit); a timeout, which
 stops inside a stage, saves nothing for that stage.
@@ -16,6 +20,7 @@ stops inside a stage, saves nothing for that stage.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 import json
@@ -26,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Checkpoint", "pack", "unpack", "run_key"]
+__all__ = ["Checkpoint", "code_fingerprint", "pack", "unpack", "run_key"]
 
 #: bump when the snapshot's content changes meaning: older files are then ignored
 FORMAT = 1
@@ -82,24 +87,40 @@ def run_key(*parts) -> str:
     return h.hexdigest()
 
 
-def pack(key: str, x: np.ndarray, meta: dict) -> bytes:
-    """A snapshot as bytes (NumPy .npz: the state ``x`` and ``meta`` as JSON, no pickles)."""
+@functools.cache
+def code_fingerprint() -> str:
+    """SHA-256 of the source of the packages a folding runs (sim, accordion): a checkpoint
+    written by other code is not resumed (its tolerances, caps or escapes could differ)."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for pkg in (here, here.parent / "accordion"):
+        for f in sorted(pkg.glob("*.py")):
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def pack(key: str, x: np.ndarray, meta: dict, arrays: dict | None = None) -> bytes:
+    """A snapshot as bytes (NumPy .npz: the state ``x``, further ``arrays`` and ``meta`` as
+    JSON; no pickles)."""
     buf = io.BytesIO()
-    np.savez(buf, x=np.asarray(x, float), meta=np.array(json.dumps({"key": key, "format": FORMAT, **meta})))
+    extra = {f"a_{k}": np.asarray(v) for k, v in (arrays or {}).items()}
+    np.savez(buf, x=np.asarray(x, float), meta=np.array(json.dumps({"key": key, "format": FORMAT, **meta})), **extra)
     return buf.getvalue()
 
 
-def unpack(data: bytes | None, key: str) -> tuple[np.ndarray, dict] | None:
-    """(x, meta) of a snapshot made with ``key``; None when ``data`` is None, unreadable, of
-    another format or of another run."""
+def unpack(data: bytes | None, key: str) -> tuple[np.ndarray, dict, dict] | None:
+    """(x, meta, arrays) of a snapshot made with ``key``; None when ``data`` is None,
+    unreadable, of another format or of another run."""
     if not data:
         return None
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             x = np.array(z["x"], float)
+            arrays = {k[2:]: np.array(z[k]) for k in z.files if k.startswith("a_")}
     except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile):
         return None
     if not isinstance(meta, dict) or meta.get("key") != key or meta.get("format") != FORMAT:
         return None
-    return x, meta
+    return x, meta, arrays

@@ -12,6 +12,7 @@ import numpy as np
 
 from accordion.cli import (
     AnalysisError,
+    CommandError,
     InputError,
     add_pattern_args,
     make_parser,
@@ -409,6 +410,8 @@ def _handler(args, out) -> dict:
                              "x86-64 only): pip install pypardiso, or use --linear-solver qdldl") from None
     half = {"auto": None, "half": True, "full": False}[args.model]
     out.check(OUTPUT_FILES)  # before the work: a file we may not replace is refused now
+    if out.root is not None:  # a checkpoint-* creaselab did not write would be refused mid-run: now
+        out.check(p.name for p in out.root.glob(f"{CHECKPOINT_PREFIX}*"))
     args.checkpoint = _checkpoint(out)
     try:
         res, resolution, reason, h_mm, warning = _solve(pattern, args, half)
@@ -428,8 +431,17 @@ def _handler(args, out) -> dict:
     if warning:
         result["warnings"].append(warning)
     _write_outputs(res, result, out)
-    for name in out.owned(CHECKPOINT_PREFIX):  # the results are written: the stages' scratch goes
-        out.remove(name)
+    if any("--timeout" in w for w in result["warnings"]):
+        # --resolution auto's refinement stopped at the --timeout: the levels it had begun stay
+        # resumable (the same command with a larger --timeout goes on from them)
+        log.info("the checkpoints in %s are kept: the same command with a larger --timeout resumes the "
+                 "refinement", out.root)
+    else:
+        for name in out.owned(CHECKPOINT_PREFIX):  # the results are written: the stages' scratch goes
+            try:
+                out.remove(name)
+            except CommandError as exc:  # the results are complete: a scratch file left is no failure
+                log.warning("%s", exc)
     return result
 
 

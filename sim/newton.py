@@ -296,6 +296,10 @@ class PardisoSolver(LDLSolver):
         self._ps = None
         self._pkey = None
         self._pupper = None
+        #: the matrix (CSR, sorted) of the last analysis (phase 11): its symmetric scaling and
+        #: weighted matching depend on the values, so the numeric factorisations after it
+        #: depend on which matrix it was; a resumed folding replays it (:meth:`replay_analysis`)
+        self.analysed = None
 
     def __del__(self):
         if getattr(self, "_ps", None) is not None:
@@ -330,6 +334,7 @@ class PardisoSolver(LDLSolver):
             U = sp.csr_matrix((A.data[mask], indices, indptr), shape=A.shape)
             self._pardiso(11, U, b)
             self._pkey = key
+            self.analysed = A.copy()  # (the Hessian's buffers may be reused by later evaluations)
         mask, indices, indptr = self._pupper
         U = sp.csr_matrix((A.data[mask], indices, indptr), shape=A.shape)
         self._pardiso(22, U, b)
@@ -349,6 +354,18 @@ class PardisoSolver(LDLSolver):
             self._pkey = None
             A = H
         return super().__call__(A, b)
+
+    def replay_analysis(self, A: sp.spmatrix) -> None:
+        """Analyse ``A`` (phase 11) as if it had been this solver's first matrix: later
+        factorisations of matrices with its pattern then reuse that analysis, as in the run
+        that analysed ``A`` (sim.checkpoint: a resumed folding's bits)."""
+        from pypardiso.pardiso_wrapper import PyPardisoError
+
+        self._pkey = None
+        try:
+            self._pfactor(A, np.zeros(A.shape[0]))
+        except PyPardisoError:
+            self._pkey = None
 
     def factorized(self, H: sp.spmatrix) -> Callable:
         """``solve(b)`` for H factored once by PARDISO (phase 33 per call; SuperLU's when a

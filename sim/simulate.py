@@ -23,7 +23,7 @@ from accordion.pattern import Pattern
 
 from .assembly import Model, build_model, evaluate
 from .boundary import rigid_constraints
-from .checkpoint import Checkpoint, pack, run_key, unpack
+from .checkpoint import Checkpoint, code_fingerprint, pack, run_key, unpack
 from .mesh import Mesh, _hinges, accordion_mesh
 from .newton import LINEAR_SOLVERS, LDLSolver, NewtonResult, newton, resolve_linear_solver
 from .protocol import folding_stages, substages
@@ -273,52 +273,76 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     resumed = None
     ck_name = ck_key = None
     if checkpoint is not None and not hand_made:
-        ck_key = run_key(pattern, resolution, h_mm, half, k, n_steps, max_iter, imperfection, seed, check_stability,
-                         max_dofs_stability, holes, mirror_check, crease_strain, sizes, linear_solver,
-                         None if start is None else start.x, None if start is None else start.mesh.vertices)
+        ck_key = run_key(code_fingerprint(), pattern, resolution, h_mm, half, k, n_steps, max_iter, imperfection,
+                         seed, check_stability, max_dofs_stability, holes, mirror_check, crease_strain, sizes,
+                         linear_solver, None if start is None else start.x,
+                         None if start is None else start.mesh.vertices)
         ck_name = f"checkpoint-{ck_key[:24]}.npz"
         snap = unpack(checkpoint.load(ck_name), ck_key)
-        if snap is not None:
-            xs, meta = snap
-            if meta["full"] and model.is_half:
-                model = full = make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
-                mesh = model.mesh
-                solver = new_solver()
-                max_step = _max_step(mesh, pattern)
-            x = xs.reshape(-1, 3)
-            done_stages = int(meta["done_stages"])
-            nit, escapes, counted = int(meta["nit"]), int(meta["escapes"]), meta["counted"]
-            t_solve, t_eval, t_check = meta["t_solve"], meta["t_eval"], meta["t_check"]
-            elapsed_before = meta["elapsed"]
-            prev = tuple(meta["prev"])
-            stages_log, symmetry, stability = meta["stages"], meta["symmetry"], meta["stability"]
-            res = NewtonResult(x.ravel(), bool(meta["success"]), meta["message"], 0, meta["residual"], math.nan)
-            resumed = {"stages_done": done_stages, "of": len(stages), "newton_iterations": nit,
-                       "elapsed_s": elapsed_before}
-            log.info("simulate: resuming from the checkpoint after stage %d of %d (%s)", done_stages, len(stages),
-                     _fmt(prev))
+        try:
+            if snap is not None:
+                xs, meta, arrays = snap
+                if meta["full"] and model.is_half:
+                    model = full = make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
+                    mesh = model.mesh
+                    solver = new_solver()
+                    max_step = _max_step(mesh, pattern)
+                if xs.shape != (mesh.n_vertices, 3) or int(meta["n_dofs"]) != model.n_dofs:
+                    raise ValueError("the checkpoint's state is not of this mesh")
+                if "analysed_data" in arrays and hasattr(solver, "replay_analysis"):
+                    import scipy.sparse as sp
+
+                    solver.replay_analysis(sp.csr_matrix((arrays["analysed_data"], arrays["analysed_indices"],
+                                                          arrays["analysed_indptr"]), shape=(xs.size,) * 2))
+                x = xs
+                done_stages = int(meta["done_stages"])
+                nit, escapes, counted = int(meta["nit"]), int(meta["escapes"]), meta["counted"]
+                t_solve, t_eval, t_check = float(meta["t_solve"]), float(meta["t_eval"]), float(meta["t_check"])
+                elapsed_before = float(meta["elapsed"])
+                prev = tuple(meta["prev"])
+                stages_log, symmetry, stability = meta["stages"], meta["symmetry"], meta["stability"]
+                res = NewtonResult(x.ravel(), bool(meta["success"]), meta["message"], 0, meta["residual"], math.nan)
+                resumed = {"stages_done": done_stages, "of": len(stages), "newton_iterations": nit,
+                           "elapsed_s": elapsed_before}
+                log.info("simulate: resuming from the checkpoint after stage %d of %d (%s)", done_stages,
+                         len(stages), _fmt(prev))
+        except (KeyError, TypeError, ValueError) as exc:  # a damaged snapshot: fold from the start
+            log.warning("simulate: the checkpoint %s is not usable (%s); folding from the start", ck_name, exc)
+            return simulate(pattern, resolution, h_mm=h_mm, half=half, k=k, n_steps=n_steps, max_iter=max_iter,
+                            timeout=timeout, imperfection=imperfection, seed=seed, check_stability=check_stability,
+                            max_dofs_stability=max_dofs_stability, holes=holes, mirror_check=mirror_check,
+                            crease_strain=crease_strain, sizes=sizes, start=start, linear_solver=linear_solver,
+                            checkpoint=_ignoring(checkpoint, ck_name))
 
     def save_checkpoint():
         """The run after a finished stage, for a later call to resume from."""
         if ck_name is None:
             return
-        meta = {"full": full is not None and full is model, "done_stages": done_stages,
+        meta = {"full": full is not None and full is model, "done_stages": done_stages, "n_dofs": model.n_dofs,
                 "nit": nit, "escapes": escapes, "counted": counted, "t_solve": t_solve, "t_eval": t_eval,
                 "t_check": t_check, "elapsed": elapsed_before + time.perf_counter() - t_start,
                 "prev": list(prev), "stages": stages_log, "symmetry": symmetry, "stability": stability,
                 "success": bool(res.success), "message": res.message, "residual": float(res.residual_norm)}
-        checkpoint.save(ck_name, pack(ck_key, x, meta))
+        arrays = {}
+        A = getattr(solver, "analysed", None)
+        if A is not None and A.shape == (x.size, x.size):  # (every DOF: the fixed ones have unit rows)
+            arrays = {"analysed_data": A.data, "analysed_indices": A.indices, "analysed_indptr": A.indptr}
+        checkpoint.save(ck_name, pack(ck_key, x, meta, arrays))
+
+    cut = None  # a solve the deadline stopped: its stage is not finished
 
     def count(done):
         """Every Newton solve's iterations and times into the run's and the stage's (before
         2026-12-14, fifteenth session, the discarded sign of a push, the first of two escapes and
         every escape's solver and evaluation times were not counted)."""
-        nonlocal nit, t_solve, t_eval, stage_nit
+        nonlocal nit, t_solve, t_eval, stage_nit, cut
         for r in done:
             nit += r.nit
             stage_nit += r.nit
             t_solve += r.t_solve
             t_eval += r.t_eval
+            if not r.success and "timeout" in r.message and cut is None:
+                cut = r
 
     def escape(x):
         """The stage's saddle test and escapes (:func:`_escape_saddles`) on the current model,
@@ -377,6 +401,12 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                     # from the pushed state can stop on another saddle (before 2026-12-14 it
                     # was not tested, and at the last stage nothing followed it)
                     x = escape(x)
+            if cut is not None:
+                # the deadline stopped a push off a saddle (or the mirror check's): the stage
+                # is not finished - before 2026-12-14 (fifteenth session) it counted as
+                # finished with the saddle left in place, and a last stage reported success
+                res = cut
+                break
         stages_log.append({"s_central": stage[0], "s_transverse": stage[1], "nit": stage_nit,
                            "residual": res.residual_norm, "success": res.success})
         log.info("stage central %3.0f%% transverse %3.0f%%: %s (%d its)", 100 * stage[0], 100 * stage[1],
@@ -389,18 +419,26 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     if start is not None and not res.success and "timeout" not in res.message:
         log.info("simulate: Newton did not converge from the start state (%s); folding from flat", res.message)
         left = None if deadline is None else deadline - time.perf_counter()
+        # (a hand-made model passed on would turn the checkpoints off: before 2026-12-14,
+        # fifteenth session, the model was passed on without the mirror check)
         again = simulate(pattern, resolution, h_mm=h_mm, half=half, k=k, n_steps=n_steps, max_iter=max_iter,
                          timeout=left, imperfection=imperfection, seed=seed, check_stability=check_stability,
-                         max_dofs_stability=max_dofs_stability, model=model if not mirror_check else None,
+                         max_dofs_stability=max_dofs_stability, model=model if hand_made else None,
                          holes=holes, mirror_check=mirror_check, crease_strain=crease_strain, sizes=sizes,
                          linear_solver=linear_solver, checkpoint=checkpoint)
         start_info["fallback"] = True
+        # the failed attempt's stage record stays first: the stages' nit add up to the count
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
+                                   stages=stages_log + again.stages,
                                    t_solve=again.t_solve + t_solve, t_eval=again.t_eval + t_eval,
                                    t_stability=again.t_stability + t_check,
-                                   elapsed=time.perf_counter() - t_start, start=start_info)
+                                   elapsed=(again.resumed or {}).get("elapsed_s", 0.0) + time.perf_counter() - t_start,
+                                   start=start_info)
     test_final = stability is not None and res.success and model.n_dofs <= max_dofs_stability
+    t0 = time.perf_counter()
     ev = evaluate(model, x, 1.0, 1.0, order=2 if test_final and counted is None else 0)
+    if test_final and counted is None:  # the Hessian is the final saddle test's
+        t_check += time.perf_counter() - t0
     if test_final:
         # the inertia of H - threshold I counts every eigenvalue below the saddle threshold:
         # a saddle still there after the last stage shows (more than the two escapes a stage
@@ -637,6 +675,12 @@ def _push_both_ways(model, x, v, hmin, stage, gtol, max_iter, max_step, deadline
         if r.success and (best is None or r.energy < best.energy):
             best = r
     return best, done
+
+
+def _ignoring(base: Checkpoint, skip: str) -> Checkpoint:
+    """``base`` reading nothing under the name ``skip`` (an unusable snapshot there is then
+    replaced by the fresh run's)."""
+    return Checkpoint(lambda name: None if name == skip else base.load(name), base.save)
 
 
 class Escapes(NamedTuple):

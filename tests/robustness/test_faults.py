@@ -138,8 +138,7 @@ def test_simulation_killed_and_resumed(tmp_path, sig):
     proc.send_signal(sig)
     err = proc.communicate(timeout=60)[1]
     rc = proc.returncode
-    if rc == 0:
-        pytest.skip("the run finished before the signal")  # (a signal a stage too late)
+    assert rc != 0, "the run finished before the signal"  # (9 stages, > 1 s, follow the first checkpoint)
     assert rc in ((-signal.SIGKILL,) if sig == signal.SIGKILL else (128 + signal.SIGTERM,)), (rc, err[-300:])
     if sig == signal.SIGTERM:
         assert "rerun the same command to resume" in err.strip().splitlines()[-1]

@@ -486,20 +486,37 @@ def test_a_zigzag_state_reports_no_R_and_no_regime():
     json.dumps(s)  # JSON-ready
 
 
-def test_a_timed_out_run_resumes_from_its_last_stage(tmp_path, capsys):
-    """With --out, a folding stopped by --timeout keeps its finished stages in the folder
+def test_a_stopped_run_resumes_from_its_last_stage(tmp_path, capsys, monkeypatch):
+    """With --out, a folding stopped part way keeps its finished stages in the folder
     (sim/checkpoint.py), and the same command resumes from them: the equilibrium of the
     uninterrupted run, to the bit; the checkpoints go once the results are written."""
+    import sys
+
+    import sim.simulate  # noqa: F401
+
     argv = ["--N", "5", "--l-mm", "30", "--w-mm", "14.3", "--psi0-deg", "140", "--h-mm", str(14.3 / 1.5), "--json"]
     ref_dir, out = tmp_path / "ref", tmp_path / "o"
     assert main(argv + ["--out", str(ref_dir)]) == 0
     ref = json.loads(capsys.readouterr().out)
     assert ref["resumed"] is None and not list(ref_dir.glob("checkpoint-*"))
-    # stop part way: a timeout a fraction of the folding's time
-    assert main(argv + ["--out", str(out), "--timeout", str(0.3 * ref["elapsed_s"])]) == 3
-    err = capsys.readouterr().err
-    assert "timeout" in err and "resumes from the last finished stage" in err
+    # a timeout says that the same command resumes
+    assert main(argv + ["--out", str(tmp_path / "t"), "--timeout", "0.01"]) == 3
+    assert "resumes from the last finished stage" in capsys.readouterr().err
+    # stopped (Ctrl-C) in the 6th Newton solve: at least one stage finished, not all
+    module = sys.modules["sim.simulate"]
+    solve, calls = module._solve_stage, []
+
+    def interrupted(*a, **k):
+        calls.append(1)
+        if len(calls) == 6:
+            raise KeyboardInterrupt
+        return solve(*a, **k)
+
+    monkeypatch.setattr(module, "_solve_stage", interrupted)
+    assert main(argv + ["--out", str(out)]) == 130
+    capsys.readouterr()
     (ck,) = out.glob("checkpoint-*.npz")
+    monkeypatch.setattr(module, "_solve_stage", solve)
     assert main(argv + ["--out", str(out)]) == 0
     cap = capsys.readouterr()
     d = json.loads(cap.out)
@@ -509,3 +526,12 @@ def test_a_timed_out_run_resumes_from_its_last_stage(tmp_path, capsys):
     assert d["newton_iterations"] == ref["newton_iterations"] and d["stages"] == ref["stages"]
     assert (out / "state.ply").read_bytes() == (ref_dir / "state.ply").read_bytes()
     assert not ck.exists() and "checkpoint" not in (out / ".creaselab-manifest.json").read_text()
+
+
+def test_a_foreign_checkpoint_file_is_refused_before_the_work(tmp_path, capsys):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "checkpoint-0123.npz").write_bytes(b"mine")
+    assert main(SMALL + ["--out", str(out)]) == 2
+    assert "checkpoint-0123.npz" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["checkpoint-0123.npz"]

@@ -103,7 +103,10 @@ def test_a_start_newton_cannot_finish_falls_back_to_the_protocol(sequenced):
     res = simulate(p, sizes=(r / 6, p.w / 3), half=True, holes=True, mirror_check=False, start=coarse, max_iter=2)
     assert res.start["fallback"] is True
     assert not res.success  # two iterations per stage cannot fold it from flat either
-    assert len(res.stages) >= 1
+    assert len(res.stages) >= 2
+    # the failed attempt from the start is the first stage record, and the records add up
+    assert (res.stages[0]["s_central"], res.stages[0]["s_transverse"], res.stages[0]["success"]) == (1.0, 1.0, False)
+    assert res.newton_iterations == sum(s["nit"] for s in res.stages)
 
 
 def test_a_start_must_be_a_folded_equilibrium_of_the_same_pattern(sequenced):
