@@ -44,6 +44,11 @@ log = logging.getLogger("creaselab.sim")
 
 ARMIJO_C1 = 1e-4
 MAX_HALVINGS = 40
+#: below this change, relative to the energy, an energy difference is rounding: the line
+#: search then judges a step by the residual instead (:func:`newton`)
+ENERGY_NOISE = 1e-12
+#: halvings tried by that residual test
+RESIDUAL_HALVINGS = 8
 #: seconds between progress lines (INFO) inside one Newton solve: a stage of a fine or holes
 #: mesh can run for minutes (N=13 l=60 w=14.3 --holes: no line for over 5 min, 2026-12-13)
 PROGRESS_S = 15.0
@@ -488,6 +493,7 @@ def newton(
     solve: Callable = superlu_solve,
     max_step: float | Callable | None = None,
     deadline: float | None = None,
+    gradient: Callable | None = None,
 ) -> NewtonResult:
     """Minimise an energy by Newton's method.
 
@@ -509,6 +515,12 @@ def newton(
         ``max_step(d) -> factor``: the largest fraction of the step d allowed (capped at 1).
     deadline : float, optional
         ``time.perf_counter()`` value after which the iteration stops (not converged).
+    gradient : callable, optional
+        ``gradient(x) -> g``.  Where the step's predicted energy change falls below the
+        energy's rounding (ENERGY_NOISE relative; near convergence on stiff models) the Armijo
+        test compares rounding errors and halves on to a null step; with ``gradient`` the step
+        is then the longest of 1, 1/2, ... (RESIDUAL_HALVINGS) that lowers ||g||_inf.  Without
+        it, or when none does, the energy test goes on as before.
     """
     x = np.array(x0, float)
     last_shift = 0.0
@@ -545,10 +557,21 @@ def newton(
         slope = float(g @ d)
         alpha = 1.0
         t0 = time.perf_counter()
+        by_residual = False
         for _ in range(MAX_HALVINGS):
             E_new = energy(x + alpha * d)
             if E_new <= E + ARMIJO_C1 * alpha * slope or abs(E_new - E) <= 1e-15 * abs(E):
                 break
+            if gradient is not None and not by_residual and alpha * abs(slope) <= ENERGY_NOISE * abs(E):
+                # the energy cannot resolve this step: before 2026-12-14 (fifteenth session)
+                # the halving went on to a null step, iteration after iteration (coarse N=13
+                # l=60 w=14.3 seed 1: 365 iterations at alpha = 2^-25, |g| stuck at 2.04e-6
+                # against 1.04e-6, the stage failed after 500 and was split)
+                by_residual = True
+                a = _residual_step(gradient, x, d, res, alpha)
+                if a is not None:
+                    alpha = a
+                    break
             alpha *= 0.5
         else:
             t_eval += time.perf_counter() - t0
@@ -558,7 +581,8 @@ def newton(
         E, g, H = fun(x)
         t_eval += time.perf_counter() - t0
         res = float(np.max(np.abs(g)))
-        history.append({"energy": E, "residual": res, "alpha": alpha, "shift": shift, "capped": capped})
+        history.append({"energy": E, "residual": res, "alpha": alpha, "shift": shift, "capped": capped,
+                        "by_residual": by_residual and alpha > 0})
         log.debug("  newton %3d  E = %.9g  |g| = %.3e  alpha = %.3g  shift = %.2g",
                   it + 1, E, res, alpha, shift)
         if time.perf_counter() - t_heard > PROGRESS_S:  # a heartbeat on long stages
@@ -567,6 +591,18 @@ def newton(
                      it + 1, res, gtol, t_heard - t_start)
     return NewtonResult(x, False, f"not converged in {max_iter} iterations, |g|_inf = {res:.3g}", max_iter,
                         res, E, n_shift, history, t_solve, t_eval)
+
+
+def _residual_step(gradient, x, d, res, alpha0):
+    """The longest alpha of alpha0, alpha0 / 2, ... (RESIDUAL_HALVINGS of them) whose point
+    has a smaller ||g||_inf than ``res``; None if none has (a Newton step near a minimum
+    cuts the residual quadratically, so the first is the rule there)."""
+    alpha = alpha0
+    for _ in range(RESIDUAL_HALVINGS):
+        if float(np.max(np.abs(gradient(x + alpha * d)))) < res:
+            return alpha
+        alpha *= 0.5
+    return None
 
 
 def _descent_direction(H, g, solve, shift0=0.0):

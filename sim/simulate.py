@@ -537,8 +537,11 @@ def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline, solve=None
     def energy(v):
         return evaluate(model, v.reshape(-1, 3), sc, st, order=0).energy
 
+    def gradient(v):
+        return evaluate(model, v.reshape(-1, 3), sc, st, order=1).grad
+
     return newton(fun, energy, np.asarray(x).ravel(), gtol=gtol, max_iter=max_iter, solve=solve,
-                  max_step=max_step, deadline=deadline)
+                  max_step=max_step, deadline=deadline, gradient=gradient)
 
 
 def lowest_mode(model: Model, x: np.ndarray, stage=(1.0, 1.0), new_solver=None):

@@ -58,6 +58,30 @@ def test_newton_with_ldl_minimises_a_quartic_to_the_stated_tolerance():
     assert np.max(np.abs(fun(res.x)[1])) <= 1e-10
 
 
+def test_steps_the_energy_cannot_resolve_are_judged_by_the_residual():
+    """E = 1 + |x|^2 / 2 + rounding-sized noise (1e-13, as an energy summed over many
+    elements carries) with the exact gradient, from a start whose Newton step lowers E by
+    ~5e-15: the Armijo test compares noise.  With ``gradient`` the step is judged by
+    ||g||_inf (ENERGY_NOISE) and one Newton step converges; without it the line search
+    halves to nothing (the stagnation seen on the coarse model before 2026-12-14: 365
+    iterations at alpha = 2^-25 on N=13 l=60 w=14.3 seed 1)."""
+    n = 20
+    rng = np.random.default_rng(3)
+    x0 = rng.uniform(-1e-7, 1e-7, n)
+
+    def energy(x):
+        return 1.0 + 0.5 * x @ x + 1e-13 * np.sin(1e9 * x.sum() + 1.0)
+
+    def fun(x):
+        return energy(x), x.copy(), sp.identity(n, format="csr")
+
+    res = newton(fun, energy, x0, gtol=1e-12, max_iter=20, solve=LDLSolver(), gradient=lambda x: x.copy())
+    assert res.success and res.nit == 1 and res.history[0]["by_residual"]
+    assert np.max(np.abs(res.x)) <= 1e-12
+    old = newton(fun, energy, x0, gtol=1e-12, max_iter=20, solve=LDLSolver())
+    assert not old.success
+
+
 def test_negative_pivots_count_the_negative_eigenvalues():
     rng = np.random.default_rng(1)
     Q, _ = np.linalg.qr(rng.normal(size=(40, 40)))
