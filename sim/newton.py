@@ -47,8 +47,11 @@ MAX_HALVINGS = 40
 #: below this change, relative to the energy, an energy difference is rounding: the line
 #: search then judges a step by the residual instead (:func:`newton`)
 ENERGY_NOISE = 1e-12
-#: halvings tried by that residual test
+#: halvings tried by that residual test, the residual cut it asks and the energy rise (in
+#: units of ENERGY_NOISE |E|) it allows
 RESIDUAL_HALVINGS = 8
+RESIDUAL_CUT = 0.9
+RESIDUAL_RISE = 10.0
 #: seconds between progress lines (INFO) inside one Newton solve: a stage of a fine or holes
 #: mesh can run for minutes (N=13 l=60 w=14.3 --holes: no line for over 5 min, 2026-12-13)
 PROGRESS_S = 15.0
@@ -516,11 +519,13 @@ def newton(
     deadline : float, optional
         ``time.perf_counter()`` value after which the iteration stops (not converged).
     gradient : callable, optional
-        ``gradient(x) -> g``.  Where the step's predicted energy change falls below the
-        energy's rounding (ENERGY_NOISE relative; near convergence on stiff models) the Armijo
-        test compares rounding errors and halves on to a null step; with ``gradient`` the step
-        is then the longest of 1, 1/2, ... (RESIDUAL_HALVINGS) that lowers ||g||_inf.  Without
-        it, or when none does, the energy test goes on as before.
+        ``gradient(x) -> (E, g)``.  Where the step's predicted energy change falls below the
+        energy's rounding (alpha |g.d| <= ENERGY_NOISE |E|; near convergence on stiff models)
+        and the Hessian needed no shift, the Armijo test compares rounding errors and halves on
+        to a null step; with ``gradient`` the step is then the longest of that alpha, alpha/2,
+        ... (RESIDUAL_HALVINGS) that cuts ||g||_inf by RESIDUAL_CUT without raising E beyond its
+        noise (:func:`_residual_step`; ``history[i]['by_residual']``).  Without it, or when none
+        does, the energy test goes on as before.
     """
     x = np.array(x0, float)
     last_shift = 0.0
@@ -557,20 +562,21 @@ def newton(
         slope = float(g @ d)
         alpha = 1.0
         t0 = time.perf_counter()
-        by_residual = False
+        by_residual = tried_residual = False
         for _ in range(MAX_HALVINGS):
             E_new = energy(x + alpha * d)
             if E_new <= E + ARMIJO_C1 * alpha * slope or abs(E_new - E) <= 1e-15 * abs(E):
                 break
-            if gradient is not None and not by_residual and alpha * abs(slope) <= ENERGY_NOISE * abs(E):
+            if (gradient is not None and not tried_residual and shift == 0
+                    and alpha * abs(slope) <= ENERGY_NOISE * abs(E)):
                 # the energy cannot resolve this step: before 2026-12-14 (fifteenth session)
                 # the halving went on to a null step, iteration after iteration (coarse N=13
                 # l=60 w=14.3 seed 1: 365 iterations at alpha = 2^-25, |g| stuck at 2.04e-6
                 # against 1.04e-6, the stage failed after 500 and was split)
-                by_residual = True
-                a = _residual_step(gradient, x, d, res, alpha)
+                tried_residual = True
+                a = _residual_step(gradient, x, d, E, res, alpha)
                 if a is not None:
-                    alpha = a
+                    alpha, by_residual = a, True
                     break
             alpha *= 0.5
         else:
@@ -582,7 +588,7 @@ def newton(
         t_eval += time.perf_counter() - t0
         res = float(np.max(np.abs(g)))
         history.append({"energy": E, "residual": res, "alpha": alpha, "shift": shift, "capped": capped,
-                        "by_residual": by_residual and alpha > 0})
+                        "by_residual": by_residual})
         log.debug("  newton %3d  E = %.9g  |g| = %.3e  alpha = %.3g  shift = %.2g",
                   it + 1, E, res, alpha, shift)
         if time.perf_counter() - t_heard > PROGRESS_S:  # a heartbeat on long stages
@@ -593,13 +599,17 @@ def newton(
                         res, E, n_shift, history, t_solve, t_eval)
 
 
-def _residual_step(gradient, x, d, res, alpha0):
+def _residual_step(gradient, x, d, E, res, alpha0):
     """The longest alpha of alpha0, alpha0 / 2, ... (RESIDUAL_HALVINGS of them) whose point
-    has a smaller ||g||_inf than ``res``; None if none has (a Newton step near a minimum
-    cuts the residual quadratically, so the first is the rule there)."""
+    cuts ||g||_inf to RESIDUAL_CUT ``res`` or less without raising the energy above ``E`` by
+    more than RESIDUAL_RISE times its noise; None if none does (a Newton step near a minimum
+    cuts the residual quadratically, so the first is the rule there; the energy guard keeps
+    it from climbing onto a maximum or a saddle, where ||g|| falls too)."""
     alpha = alpha0
     for _ in range(RESIDUAL_HALVINGS):
-        if float(np.max(np.abs(gradient(x + alpha * d)))) < res:
+        E_new, g_new = gradient(x + alpha * d)
+        if (float(np.max(np.abs(g_new))) <= RESIDUAL_CUT * res
+                and E_new <= E + RESIDUAL_RISE * ENERGY_NOISE * abs(E)):
             return alpha
         alpha *= 0.5
     return None

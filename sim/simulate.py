@@ -538,7 +538,8 @@ def _solve_stage(model, x, stage, gtol, max_iter, max_step, deadline, solve=None
         return evaluate(model, v.reshape(-1, 3), sc, st, order=0).energy
 
     def gradient(v):
-        return evaluate(model, v.reshape(-1, 3), sc, st, order=1).grad
+        ev = evaluate(model, v.reshape(-1, 3), sc, st, order=1)
+        return ev.energy, ev.grad
 
     return newton(fun, energy, np.asarray(x).ravel(), gtol=gtol, max_iter=max_iter, solve=solve,
                   max_step=max_step, deadline=deadline, gradient=gradient)

@@ -75,11 +75,75 @@ def test_steps_the_energy_cannot_resolve_are_judged_by_the_residual():
     def fun(x):
         return energy(x), x.copy(), sp.identity(n, format="csr")
 
-    res = newton(fun, energy, x0, gtol=1e-12, max_iter=20, solve=LDLSolver(), gradient=lambda x: x.copy())
+    res = newton(fun, energy, x0, gtol=1e-12, max_iter=20, solve=LDLSolver(),
+                 gradient=lambda x: (energy(x), x.copy()))
     assert res.success and res.nit == 1 and res.history[0]["by_residual"]
     assert np.max(np.abs(res.x)) <= 1e-12
     old = newton(fun, energy, x0, gtol=1e-12, max_iter=20, solve=LDLSolver())
     assert not old.success
+    # a gradient that never falls leaves the energy test to go on exactly as without one
+    stuck = newton(fun, energy, x0, gtol=1e-12, max_iter=20, solve=LDLSolver(),
+                   gradient=lambda x: (energy(x), np.full(n, 1.0)))
+    assert not stuck.success and not any(h["by_residual"] for h in stuck.history)
+    np.testing.assert_array_equal(stuck.x, old.x)
+    assert [h["alpha"] for h in stuck.history] == [h["alpha"] for h in old.history]
+
+
+def test_the_residual_rule_stays_off_where_the_energy_resolves_the_step():
+    """On a quadratic whose Newton step lowers E far above its rounding the energy test
+    decides alone: the gradient is never asked for."""
+    n = 10
+    asked = []
+
+    def energy(x):
+        return 1.0 + 0.5 * x @ x
+
+    def fun(x):
+        return energy(x), x.copy(), sp.identity(n, format="csr")
+
+    def gradient(x):
+        asked.append(1)
+        return energy(x), x.copy()
+
+    res = newton(fun, energy, np.linspace(1.0, 2.0, n), gtol=1e-12, max_iter=20, solve=LDLSolver(),
+                 gradient=gradient)
+    assert res.success and res.nit == 1 and not res.history[0]["by_residual"] and not asked
+
+
+def test_the_residual_rule_does_not_climb_onto_a_maximum(monkeypatch):
+    """E(x) = 1 + 4e-13 x^2 + 1e-6 exp(-x^2 / 0.05^2) from x = 1: the Newton step of the
+    nearly flat outer quadratic (its energy change 4e-13, below the noise) lands on the top
+    of the bump at x = 0, where g = 0.  ||g|| falls there, so a residual test alone would
+    "converge" onto the maximum; the energy guard (RESIDUAL_RISE) turns it down and the
+    solve ends at one of the true minima beside the bump, with an energy no higher than
+    the start's."""
+    import importlib
+
+    mod = importlib.import_module("sim.newton")
+    a, b, s2 = 4e-13, 1e-6, 0.05**2
+
+    def energy(x):
+        return float(1.0 + a * x[0] ** 2 + b * np.exp(-x[0] ** 2 / s2))
+
+    def grad(x):
+        return np.array([2 * a * x[0] - 2 * b * x[0] / s2 * np.exp(-x[0] ** 2 / s2)])
+
+    def fun(x):
+        e = np.exp(-x[0] ** 2 / s2)
+        h = 2 * a - 2 * b / s2 * e + 4 * b * x[0] ** 2 / s2**2 * e
+        return energy(x), grad(x), sp.csr_matrix([[h]])
+
+    def run():
+        return newton(fun, energy, np.array([1.0]), gtol=1e-22, max_iter=60, solve=LDLSolver(),
+                      gradient=lambda x: (energy(x), grad(x)))
+
+    res = run()
+    assert res.history[0]["by_residual"] and res.history[0]["alpha"] < 1.0
+    assert abs(res.x[0]) > 0.1 and energy(res.x) <= energy(np.array([1.0]))
+    assert abs(grad(res.x)[0]) <= 1e-18
+    monkeypatch.setattr(mod, "RESIDUAL_RISE", np.inf)
+    unguarded = run()
+    assert abs(unguarded.x[0]) < 1e-6  # the maximum: what the guard prevents
 
 
 def test_negative_pivots_count_the_negative_eigenvalues():

@@ -177,6 +177,39 @@ def test_every_newton_solve_is_counted(monkeypatch):
     assert res.t_solve + res.t_eval + res.t_stability < res.elapsed
 
 
+def test_steps_judged_by_the_residual_cut_it_and_keep_the_energy(monkeypatch):
+    """On the coarse model of the paper's N=13 l=60 w=14.3 (seed 1) some Newton steps near
+    convergence lower the energy by less than its rounding and are judged by the residual
+    (sim.newton.ENERGY_NOISE).  Each such step must cut ||g||_inf by RESIDUAL_CUT and leave
+    the energy within RESIDUAL_RISE times its noise, and the folding must end converged."""
+    import importlib
+
+    import sim.simulate  # noqa: F401  (the module, for its global newton)
+
+    module = sys.modules["sim.simulate"]
+    nm = importlib.import_module("sim.newton")
+    runs = []
+    newton = module.newton
+
+    def recording(*args, **kwargs):
+        r = newton(*args, **kwargs)
+        runs.append(r.history)
+        return r
+
+    monkeypatch.setattr(module, "newton", recording)
+    res = simulate(Pattern(N=13, l=60.0, w=14.3), "coarse", seed=1)
+    assert res.success
+    judged = 0
+    for history in runs:
+        for before, step in zip(history, history[1:], strict=False):
+            if step["by_residual"]:
+                judged += 1
+                assert step["residual"] <= nm.RESIDUAL_CUT * before["residual"] * (1 + 1e-9)
+                noise = nm.RESIDUAL_RISE * nm.ENERGY_NOISE * abs(before["energy"])
+                assert step["energy"] <= before["energy"] + noise
+    assert judged >= 1
+
+
 def test_cholmod_folds_to_the_same_equilibrium_as_qdldl(pair):
     # a pattern with one equilibrium near the protocol's path: the solvers differ by rounding only
     pytest.importorskip("cvxopt")
