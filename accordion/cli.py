@@ -27,6 +27,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
+from .provenance import software
 from .results import atomic_write_bytes, atomic_write_text, dumps
 
 __all__ = [
@@ -41,6 +42,7 @@ __all__ = [
     "positive_float",
     "positive_int",
     "run_key",
+    "stamp",
 ]
 
 EXIT_OK, EXIT_INPUT, EXIT_ANALYSIS = 0, 2, 3
@@ -270,7 +272,7 @@ class OutputDir:
         """Write a command's JSON result with its ``elapsed_s`` (seconds since the command
         started; kept as the value printed on stdout).  Until 2026-12-13 the files lacked the
         key, which run() added only to stdout."""
-        result.setdefault("elapsed_s", time.perf_counter() - self.started)
+        stamp(result, self.started)
         return self.write_json(name, result)
 
     def write_with(self, name: str, writer: Callable[[Path], None], suffix: str | None = None) -> Path | None:
@@ -360,6 +362,16 @@ def run_key(path, *parts) -> str | None:
     return h.hexdigest()
 
 
+def stamp(result: dict, started: float) -> dict:
+    """Add what every command's JSON result carries, where the handler did not set it:
+    ``elapsed_s`` (seconds since ``started``, a ``time.perf_counter()`` value) and
+    ``software`` (:func:`accordion.provenance.software`: the code and library versions that
+    made it)."""
+    result.setdefault("elapsed_s", time.perf_counter() - started)
+    result.setdefault("software", software())
+    return result
+
+
 def _setup_logging(debug: bool, quiet: bool) -> None:
     level = logging.DEBUG if debug else (logging.ERROR if quiet else logging.INFO)
     handler = logging.StreamHandler(sys.stderr)
@@ -373,7 +385,9 @@ def _setup_logging(debug: bool, quiet: bool) -> None:
 def _summary(result: dict) -> str:
     lines = []
     for k, v in result.items():
-        if isinstance(v, (list, dict)) and len(json.dumps(v, default=str)) > 100:
+        if k == "software" and isinstance(v, dict):
+            v = v.get("creaselab")  # the libraries' versions are in the JSON (--json)
+        elif isinstance(v, (list, dict)) and len(json.dumps(v, default=str)) > 100:
             v = f"<{type(v).__name__} of {len(v)}>"
         lines.append(f"{k}: {v}")
     return "\n".join(lines)
@@ -418,7 +432,7 @@ def run(
         _setup_logging(args.debug, args.quiet)
         out = OutputDir(getattr(args, "out", None), inputs(args))
         result = handler(args, out)
-        result.setdefault("elapsed_s", time.perf_counter() - t0)
+        stamp(result, t0)
         text = dumps(result) if want_json else _summary(result)
         sys.stdout.write(text + "\n")
         sys.stdout.flush()

@@ -3,7 +3,8 @@
 For a few geometries and resolutions: R, wall time, DOFs, Newton iterations (every solve,
 escapes' discarded signs included) and the shares of time in Newton's sparse linear solver
 and in the stability tests (saddle tests, mirror checks); a log-log chart of time against DOFs and of R against
-element size.  Writes benchmarks/results/sim_speed_accuracy.csv and .png.
+element size.  Writes benchmarks/results/sim_speed_accuracy.csv and .png, and
+sim_speed_accuracy.software.json: the code and library versions that made them.
 
     .venv/bin/python benchmarks/sim_speed_accuracy.py [--quick] [--timeout S]
 
@@ -21,6 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from accordion.pattern import Pattern
+from accordion.provenance import software
+from accordion.results import write_json
 from sim.observables import measure_R
 from sim.simulate import simulate
 
@@ -65,6 +68,7 @@ def main():
     ap.add_argument("--timeout", type=float, default=400.0, help="per run, s")
     args = ap.parse_args()
     OUT.mkdir(exist_ok=True)
+    write_json(OUT / "sim_speed_accuracy.software.json", software())
     rows = []
     cases = [(g, RESOLUTIONS) for g in (GEOMETRIES[:1] if args.quick else GEOMETRIES)]
     if not args.quick:

@@ -20,7 +20,6 @@ stops inside a stage, saves nothing for that stage.
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import io
 import json
@@ -30,6 +29,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from accordion.provenance import source_fingerprint
 
 __all__ = ["Checkpoint", "code_fingerprint", "pack", "unpack", "run_key"]
 
@@ -87,17 +88,11 @@ def run_key(*parts) -> str:
     return h.hexdigest()
 
 
-@functools.cache
 def code_fingerprint() -> str:
-    """SHA-256 of the source of the packages a folding runs (sim, accordion): a checkpoint
-    written by other code is not resumed (its tolerances, caps or escapes could differ)."""
-    h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    for pkg in (here, here.parent / "accordion"):
-        for f in sorted(pkg.glob("*.py")):
-            h.update(f.name.encode())
-            h.update(f.read_bytes())
-    return h.hexdigest()
+    """SHA-256 of the source of the packages a folding runs (sim, accordion;
+    :func:`accordion.provenance.source_fingerprint`): a checkpoint written by other code is
+    not resumed (its tolerances, caps or escapes could differ)."""
+    return source_fingerprint("sim", "accordion")
 
 
 def pack(key: str, x: np.ndarray, meta: dict, arrays: dict | None = None) -> bytes:

@@ -19,6 +19,8 @@ import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
+from accordion.provenance import code_version
+
 __all__ = ["canonical", "param_key", "expand_grid", "open_db", "done_keys", "run_one", "run_sweep", "records",
            "store", "PARAM_DEFAULTS"]
 
@@ -106,19 +108,6 @@ def done_keys(con: sqlite3.Connection) -> set[str]:
     return {r[0] for r in con.execute("SELECT key FROM runs")}
 
 
-def _code_version() -> str:
-    from accordion import __version__
-
-    try:
-        import subprocess
-
-        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                             cwd=Path(__file__).parent, timeout=5).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        rev = ""
-    return f"{__version__}+{rev}" if rev else __version__
-
-
 def run_one(params: dict, timeout: float | None = None) -> dict:
     """Simulate one parameter set; returns a record (never raises for a failed run)."""
     from accordion.pattern import Pattern
@@ -166,7 +155,7 @@ def _store(con: sqlite3.Connection, rec: dict, version: str) -> bool:
 
 def store(con: sqlite3.Connection, rec: dict) -> bool:
     """Store one record of :func:`run_one` (its own transaction); False if its key was there."""
-    return _store(con, rec, _code_version())
+    return _store(con, rec, code_version())
 
 
 def _clean(obj):
@@ -214,7 +203,7 @@ def run_sweep(
             continue
         seen.add(k)
         todo.append(p)
-    version = _code_version()
+    version = code_version()
     stats = {"total": len(all_sets), "skipped": len(all_sets) - len(todo), "ran": 0, "ok": 0, "failed": 0}
 
     def take(rec):

@@ -322,7 +322,10 @@ def test_result_json_has_elapsed_and_foreign_files_are_refused_first(tmp_path, c
     out = tmp_path / "o"
     assert main(SMALL + ["--json", "--out", str(out)]) == 0
     d = json.loads(capsys.readouterr().out)
-    assert json.loads((out / "result.json").read_text())["elapsed_s"] == d["elapsed_s"] > 0
+    written = json.loads((out / "result.json").read_text())
+    assert written["elapsed_s"] == d["elapsed_s"] > 0
+    # which code and libraries made it (accordion.provenance), in the file as on stdout
+    assert written["software"] == d["software"] and d["software"]["packages"]["numpy"] == np.__version__
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "pattern.svg").write_text("x")
