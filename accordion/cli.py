@@ -265,7 +265,11 @@ class OutputDir:
         return self.write_bytes(name, text.encode("utf-8"))
 
     def write_json(self, name: str, obj) -> Path | None:
-        """Write a result object as JSON atomically."""
+        """Write a result object as JSON atomically; a dict gets the ``software`` record
+        (:func:`accordion.provenance.software`) where it has none (in the file only: ``obj``
+        is left as it was)."""
+        if isinstance(obj, dict) and "software" not in obj:
+            obj = {**obj, "software": software()}
         return self.write_text(name, dumps(obj) + "\n")
 
     def write_result(self, name: str, result: dict) -> Path | None:
@@ -363,10 +367,11 @@ def run_key(path, *parts) -> str | None:
 
 
 def stamp(result: dict, started: float) -> dict:
-    """Add what every command's JSON result carries, where the handler did not set it:
+    """Add what a command's JSON result carries, where the handler did not set it:
     ``elapsed_s`` (seconds since ``started``, a ``time.perf_counter()`` value) and
     ``software`` (:func:`accordion.provenance.software`: the code and library versions that
-    made it)."""
+    made it).  Every result a command prints or writes has it (:meth:`OutputDir.write_json`);
+    the error object of the contract, ``{"error": ..., "exit_code": N}``, stays as it is."""
     result.setdefault("elapsed_s", time.perf_counter() - started)
     result.setdefault("software", software())
     return result
@@ -429,6 +434,7 @@ def run(
     previous = _terminate_as_exception()
     try:
         args = parser.parse_args(argv)
+        software()  # read now: the record names the code that was loaded, even if edited later
         _setup_logging(args.debug, args.quiet)
         out = OutputDir(getattr(args, "out", None), inputs(args))
         result = handler(args, out)

@@ -521,11 +521,13 @@ def newton(
     gradient : callable, optional
         ``gradient(x) -> (E, g)``.  Where the step's predicted energy change falls below the
         energy's rounding (alpha |g.d| <= ENERGY_NOISE |E|; near convergence on stiff models)
-        and the Hessian needed no shift, the Armijo test compares rounding errors and halves on
-        to a null step; with ``gradient`` the step is then the longest of that alpha, alpha/2,
-        ... (RESIDUAL_HALVINGS) that cuts ||g||_inf by RESIDUAL_CUT without raising E beyond its
-        noise (:func:`_residual_step`; ``history[i]['by_residual']``).  Without it, or when none
-        does, the energy test goes on as before.
+        and no shift was applied to the Hessian (a shift carries over from an earlier
+        iteration while it is above 1e-6, :func:`_descent_direction`), the Armijo test
+        compares rounding errors and halves on to a null step; with ``gradient`` the step is
+        then the longest of that alpha, alpha/2, ... (RESIDUAL_HALVINGS) that cuts ||g||_inf
+        by RESIDUAL_CUT without raising E beyond its noise (:func:`_residual_step`;
+        ``history[i]['by_residual']``).  Without it, or when none does, the energy test goes
+        on as before.
     """
     x = np.array(x0, float)
     last_shift = 0.0

@@ -89,25 +89,63 @@ def test_steps_the_energy_cannot_resolve_are_judged_by_the_residual():
     assert [h["alpha"] for h in stuck.history] == [h["alpha"] for h in old.history]
 
 
-def test_the_residual_rule_stays_off_where_the_energy_resolves_the_step():
-    """On a quadratic whose Newton step lowers E far above its rounding the energy test
-    decides alone: the gradient is never asked for."""
-    n = 10
-    asked = []
+def test_the_residual_rule_stays_off_where_the_energy_resolves_the_step(monkeypatch):
+    """E = sqrt(1 + |x|^2) from |x| = 2: the full Newton step overshoots to |x| = 8 and fails
+    the Armijo test by ~6, far above the energy's rounding, so the line search halves by the
+    energy alone: the gradient is never asked for.  With ENERGY_NOISE = inf (every step
+    "unresolved") it is asked: the test tells the two apart."""
+    import importlib
+
+    mod = importlib.import_module("sim.newton")
+    n = 4
 
     def energy(x):
-        return 1.0 + 0.5 * x @ x
+        return float(np.sqrt(1.0 + x @ x))
+
+    def fun(x):
+        e = energy(x)
+        return e, x / e, sp.csr_matrix(np.eye(n) / e - np.outer(x, x) / e**3)
+
+    def run():
+        asked = []
+
+        def gradient(x):
+            asked.append(1)
+            return energy(x), x / energy(x)
+
+        x0 = np.full(n, 1.0)
+        return newton(fun, energy, x0, gtol=1e-10, max_iter=50, solve=LDLSolver(), gradient=gradient), asked
+
+    res, asked = run()
+    assert res.success and res.history[0]["alpha"] < 1.0  # the overshoot was halved
+    assert not asked and not any(h["by_residual"] for h in res.history)
+    monkeypatch.setattr(mod, "ENERGY_NOISE", np.inf)
+    _, asked = run()
+    assert asked
+
+
+def test_the_residual_rule_is_off_for_shifted_steps(monkeypatch):
+    """A shifted Newton direction is not a Newton step and its residual need not fall
+    quadratically: the rule is for steps taken with no shift.  The noisy quadratic of the
+    test above, with every direction reported as shifted, ends as without the rule."""
+    import importlib
+
+    mod = importlib.import_module("sim.newton")
+    real = mod._descent_direction
+    monkeypatch.setattr(mod, "_descent_direction", lambda H, g, solve, shift0=0.0: (real(H, g, solve)[0], 1e-3))
+    n = 20
+    x0 = np.random.default_rng(3).uniform(-1e-7, 1e-7, n)
+
+    def energy(x):
+        return 1.0 + 0.5 * x @ x + 1e-13 * np.sin(1e9 * x.sum() + 1.0)
 
     def fun(x):
         return energy(x), x.copy(), sp.identity(n, format="csr")
 
-    def gradient(x):
-        asked.append(1)
-        return energy(x), x.copy()
-
-    res = newton(fun, energy, np.linspace(1.0, 2.0, n), gtol=1e-12, max_iter=20, solve=LDLSolver(),
-                 gradient=gradient)
-    assert res.success and res.nit == 1 and not res.history[0]["by_residual"] and not asked
+    asked = []
+    res = newton(fun, energy, x0, gtol=1e-12, max_iter=20, solve=LDLSolver(),
+                 gradient=lambda x: asked.append(1) or (energy(x), x.copy()))
+    assert not res.success and not asked
 
 
 def test_the_residual_rule_does_not_climb_onto_a_maximum(monkeypatch):

@@ -178,10 +178,14 @@ def test_every_newton_solve_is_counted(monkeypatch):
 
 
 def test_steps_judged_by_the_residual_cut_it_and_keep_the_energy(monkeypatch):
-    """On the coarse model of the paper's N=13 l=60 w=14.3 (seed 1) some Newton steps near
+    """On the coarse model of the paper's N=13 l=60 w=14.3 some Newton steps near
     convergence lower the energy by less than its rounding and are judged by the residual
-    (sim.newton.ENERGY_NOISE).  Each such step must cut ||g||_inf by RESIDUAL_CUT and leave
-    the energy within RESIDUAL_RISE times its noise, and the folding must end converged."""
+    (sim.newton.ENERGY_NOISE).  Each such step must cut ||g||_inf by RESIDUAL_CUT against the
+    iterate before it (for a solve's first step: its start) and leave the energy within
+    RESIDUAL_RISE times its noise, and the folding must end converged.  Whether the case
+    arises depends on the arithmetic's rounding (seed 1 needed it in one virtual environment
+    and not in another, 2026-12-14), so seeds 0-4 are folded until one needs it; where none
+    does the test is skipped, not passed."""
     import importlib
 
     import sim.simulate  # noqa: F401  (the module, for its global newton)
@@ -191,23 +195,29 @@ def test_steps_judged_by_the_residual_cut_it_and_keep_the_energy(monkeypatch):
     runs = []
     newton = module.newton
 
-    def recording(*args, **kwargs):
-        r = newton(*args, **kwargs)
-        runs.append(r.history)
+    def recording(fun, energy, x0, **kwargs):
+        E0, g0, _ = fun(x0)
+        r = newton(fun, energy, x0, **kwargs)
+        runs.append([{"energy": E0, "residual": float(np.max(np.abs(g0)))}, *r.history])
         return r
 
     monkeypatch.setattr(module, "newton", recording)
-    res = simulate(Pattern(N=13, l=60.0, w=14.3), "coarse", seed=1)
-    assert res.success
     judged = 0
-    for history in runs:
-        for before, step in zip(history, history[1:], strict=False):
-            if step["by_residual"]:
-                judged += 1
-                assert step["residual"] <= nm.RESIDUAL_CUT * before["residual"] * (1 + 1e-9)
-                noise = nm.RESIDUAL_RISE * nm.ENERGY_NOISE * abs(before["energy"])
-                assert step["energy"] <= before["energy"] + noise
-    assert judged >= 1
+    for seed in range(5):
+        runs.clear()
+        res = simulate(Pattern(N=13, l=60.0, w=14.3), "coarse", seed=seed)
+        assert res.success
+        for history in runs:
+            for before, step in zip(history, history[1:], strict=False):
+                if step["by_residual"]:
+                    judged += 1
+                    assert step["residual"] <= nm.RESIDUAL_CUT * before["residual"] * (1 + 1e-9)
+                    noise = nm.RESIDUAL_RISE * nm.ENERGY_NOISE * abs(before["energy"])
+                    assert step["energy"] <= before["energy"] + noise
+        if judged:
+            break
+    if not judged:
+        pytest.skip("no step of seeds 0-4 needed the residual rule with this arithmetic's rounding")
 
 
 def test_cholmod_folds_to_the_same_equilibrium_as_qdldl(pair):
