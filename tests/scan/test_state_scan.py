@@ -149,9 +149,9 @@ def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_pa
 
 @pytest.mark.xfail(strict=True, reason="issue 6 open: on scans of simulated states a few crease points next to "
                    "the junctions and the sheet's ends still stray beyond 0.3 mm (benchmarks/results/scan_crease.md, "
-                   "2026-12-14, states of the fixed saddle search: within 0.3 mm on 8/10 scans of this state, worst "
-                   "0.68 mm; 7/10 of the N=7 w=10 state, worst 0.35 mm; 4/9 of the N=9 l=40 w=12 state, worst "
-                   "1.50 mm; 0/10 of N=11 l=30 w=10, worst 1.41 mm; 48 of 84 analysed scans over nine states)")
+                   "2026-12-14, sixteenth session's environment: within 0.3 mm on 8/10 scans of this state, worst "
+                   "0.41 mm; 7/10 of the N=7 w=10 state, worst 0.35 mm; 4/9 of the N=9 l=40 w=12 state, worst "
+                   "1.50 mm; 0/10 of N=11 l=30 w=10, worst 1.41 mm; 50 of 82 analysed scans over nine states)")
 def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path, capsys):
 
     worst = 0.0
