@@ -28,6 +28,16 @@ __all__ = ["main"]
 
 log = logging.getLogger("creaselab.sim")
 NMM_TO_J = 1e-3
+#: --seeds: R of the equilibria reached with other imperfection seeds differing by more than
+#: this (relative to the reported one) is warned about.  Measured 2026-12-14 (sixteenth
+#: session): N=13 l=60 w=14.3 medium, seeds 0-4, 96.39-96.63 mm with the mirror check and
+#: 96.94-97.52 mm in the strict half model (three equilibria); N=7 l=30 w=14.3 h = w/2.2: 59.37
+#: mm (four seeds) or 63.78 mm (one), 7.4% apart.
+PATH_RTOL = 0.01
+#: two converged seeds reached the same equilibrium when their total energies agree to this
+#: (relative) and their R to PATH_SAME_R
+PATH_SAME_E = 1e-7
+PATH_SAME_R = 1e-5
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -57,6 +67,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="wall-clock limit of the folding, s; with --out the finished stages are kept "
                    "there and the same command run again resumes from them")
     p.add_argument("--seed", type=int, default=0, help="seed of the out-of-plane imperfection")
+    p.add_argument("--seeds", type=positive_int, default=1,
+                   help="fold with K imperfection seeds (--seed, --seed + 1, ...) and report the equilibrium of "
+                   "lowest energy, with R of every one in the JSON's 'paths' and a warning when they differ by "
+                   f"more than {PATH_RTOL:.0%}: the sheet has several equilibria and which one the folding reaches "
+                   "can depend on the imperfection (1: one folding). Needs one mesh for every seed "
+                   "(--resolution coarse/medium/fine or --h-mm); --timeout applies to each folding")
     p.add_argument("--holes", action="store_true",
                    help="holes of radius r = sqrt(2) S0 at the vertices (as in the paper; needs 4 r <= w); the "
                    "elements at the creases become at most r/3 (medium, fine, --h-mm), and --resolution auto "
@@ -413,10 +429,23 @@ def _handler(args, out) -> dict:
     if out.root is not None:  # a checkpoint-* creaselab did not write would be refused mid-run: now
         out.check(p.name for p in out.root.glob(f"{CHECKPOINT_PREFIX}*"))
     args.checkpoint = _checkpoint(out)
-    try:
-        res, resolution, reason, h_mm, warning = _solve(pattern, args, half)
-    except MeshTooLarge as exc:
-        raise InputError(f"{exc}; --h-mm sets the largest element, a third of it at the creases") from None
+    if args.seeds > 1 and args.h_mm is None and args.resolution == "auto":
+        raise InputError(f"--seeds {args.seeds} compares the equilibria of one mesh, and --resolution auto may "
+                         "choose another mesh for each seed: give --resolution coarse, medium or fine, or --h-mm")
+    runs = []
+    first_seed = args.seed
+    for seed in range(first_seed, first_seed + args.seeds):
+        if args.seeds > 1:
+            log.info("imperfection seed %d (%d of %d)", seed, seed - first_seed + 1, args.seeds)
+        args.seed = seed
+        try:
+            runs.append((seed, *_solve(pattern, args, half)))
+        except MeshTooLarge as exc:
+            raise InputError(f"{exc}; --h-mm sets the largest element, a third of it at the creases") from None
+    converged = [r for r in runs if r[1].success]
+    chosen = min(converged, key=lambda r: r[1].energy["total"]) if converged else runs[0]
+    seed, res, resolution, reason, h_mm, warning = chosen
+    args.seed = seed
     if not res.success:
         hint = ("a larger --timeout (the same command again resumes from the last finished stage)"
                 if out.root is not None and "timeout" in res.message else "a larger --timeout")
@@ -428,8 +457,12 @@ def _handler(args, out) -> dict:
     result = summarize(res, resolution, reason, h_mm)
     result["params"]["holes"] = bool(args.holes)
     result["params"]["linear_solver"] = res.linear_solver
+    result["params"]["seed"] = seed
     if warning:
         result["warnings"].append(warning)
+    result["paths"] = paths_record(runs, seed) if len(runs) > 1 else None
+    if result["paths"] is not None:
+        result["warnings"].extend(result["paths"].pop("warnings"))
     _write_outputs(res, result, out)
     if any("--timeout" in w for w in result["warnings"]):
         # --resolution auto's refinement stopped at the --timeout: the levels it had begun stay
@@ -443,6 +476,47 @@ def _handler(args, out) -> dict:
             except CommandError as exc:  # the results are complete: a scratch file left is no failure
                 log.warning("%s", exc)
     return result
+
+
+def paths_record(runs, chosen: int) -> dict:
+    """The JSON's ``paths`` for ``--seeds``: per seed its R, total energy (J), Newton
+    iterations and model; the seed reported (``chosen``: the lowest energy among the converged
+    ones), how many distinct equilibria the seeds reached (PATH_SAME_E, PATH_SAME_R), and R's
+    range and spread relative to the reported R.  ``runs``: (seed, SimResult, ...) tuples.
+    A ``warnings`` list (for the result's) says when R moves by more than PATH_RTOL or seeds
+    did not converge."""
+    from .observables import measure_R
+
+    seeds, found = [], []
+    for seed, res, *_ in runs:
+        R = measure_R(res)[0].R if res.success else None
+        R = None if R is None or not np.isfinite(R) else float(R)
+        E = float(res.energy["total"])
+        seeds.append({"seed": seed, "converged": bool(res.success), "R_mm": R,
+                      "energy_total_J": E * NMM_TO_J if res.success else None,
+                      "newton_iterations": int(res.newton_iterations),
+                      "model": "half" if res.model.is_half else "full", "message": res.message})
+        if res.success and not any(abs(E - E2) <= PATH_SAME_E * abs(E2) and (
+                R == R2 or (R is not None and R2 is not None and abs(R - R2) <= PATH_SAME_R * abs(R2)))
+                for E2, R2 in found):
+            found.append((E, R))
+    Rs = [d["R_mm"] for d in seeds if d["R_mm"] is not None]
+    R0 = next(d["R_mm"] for d in seeds if d["seed"] == chosen)
+    spread = (max(Rs) - min(Rs)) / R0 if Rs and R0 else None
+    out = {"seeds": seeds, "chosen_seed": chosen, "rule": "the lowest total energy among the converged seeds",
+           "n_equilibria": len(found), "R_mm_range": [min(Rs), max(Rs)] if Rs else None, "R_spread": spread,
+           "warnings": []}
+    if spread is not None and spread > PATH_RTOL:
+        out["warnings"].append(
+            f"R depends on the folding path: {len(found)} equilibria over imperfection seeds "
+            f"{runs[0][0]}-{runs[-1][0]}, "
+            f"R = {min(Rs):.4g} to {max(Rs):.4g} mm ({spread:.1%} of the reported R); reported: the one of lowest "
+            f"energy (seed {chosen}; the others in 'paths')")
+    failed = [d["seed"] for d in seeds if not d["converged"]]
+    if failed:
+        out["warnings"].append(f"imperfection seed(s) {', '.join(map(str, failed))} did not converge; the result is "
+                               "the lowest-energy one of the others")
+    return out
 
 
 def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | None = None) -> dict:

@@ -538,3 +538,68 @@ def test_a_foreign_checkpoint_file_is_refused_before_the_work(tmp_path, capsys):
     assert main(SMALL + ["--out", str(out)]) == 2
     assert "checkpoint-0123.npz" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["checkpoint-0123.npz"]
+
+
+def test_seeds_report_the_lowest_energy_equilibrium_and_every_path(tmp_path, capsys):
+    """--seeds K folds K imperfection seeds and reports the converged one of lowest energy,
+    every seed's R and energy in 'paths', how many equilibria they reached and R's spread (a
+    warning beyond PATH_RTOL).  Which seeds reach which equilibrium depends on rounding, so
+    the test checks the record against its own definition, not a list of values."""
+    from sim.cli import PATH_RTOL, PATH_SAME_E, PATH_SAME_R
+
+    out = tmp_path / "o"
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--h-mm", "5", "--json"]
+    assert main(argv + ["--seeds", "3", "--seed", "4", "--out", str(out)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    paths = d["paths"]
+    seeds = paths["seeds"]
+    assert [s["seed"] for s in seeds] == [4, 5, 6] and all(s["converged"] for s in seeds)
+    best = min(seeds, key=lambda s: s["energy_total_J"])
+    assert paths["chosen_seed"] == best["seed"] == d["params"]["seed"]
+    assert d["R_mm"] == best["R_mm"] and d["energy"]["total"] == pytest.approx(best["energy_total_J"], rel=1e-12)
+    distinct = []
+    for s in seeds:
+        if not any(abs(s["energy_total_J"] - e) <= PATH_SAME_E * abs(e) and abs(s["R_mm"] - r) <= PATH_SAME_R * r
+                   for e, r in distinct):
+            distinct.append((s["energy_total_J"], s["R_mm"]))
+    assert paths["n_equilibria"] == len(distinct)
+    Rs = [s["R_mm"] for s in seeds]
+    assert paths["R_mm_range"] == [min(Rs), max(Rs)]
+    assert paths["R_spread"] == pytest.approx((max(Rs) - min(Rs)) / d["R_mm"])
+    assert any("depends on the folding path" in w for w in d["warnings"]) == (paths["R_spread"] > PATH_RTOL)
+    assert json.loads((out / "result.json").read_text())["paths"] == paths
+    assert not list(out.glob("checkpoint-*"))  # every seed's stages removed once the results are written
+    # one seed: the key is there, null
+    assert main(argv) == 0 and json.loads(capsys.readouterr().out)["paths"] is None
+
+
+def test_seeds_need_one_mesh(capsys):
+    """--resolution auto may pick another mesh per seed, whose energies do not compare."""
+    assert main(["--N", "3", "--l-mm", "12", "--w-mm", "10", "--seeds", "2", "--json"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("error:") and "--resolution" in err
+
+
+def test_a_seed_that_does_not_converge_is_named_and_passed_over():
+    from accordion.pattern import Pattern
+    from sim.cli import paths_record
+    from sim.simulate import simulate
+
+    p = Pattern(N=3, l=12.0, w=10.0)
+    failed = simulate(p, h_mm=5.0, seed=0, max_iter=1)
+    ok = simulate(p, h_mm=5.0, seed=1)
+    assert not failed.success and ok.success
+    rec = paths_record([(0, failed), (1, ok)], 1)
+    assert rec["n_equilibria"] == 1 and rec["R_spread"] == 0.0
+    assert rec["seeds"][0]["converged"] is False and rec["seeds"][0]["R_mm"] is None
+    assert rec["seeds"][0]["energy_total_J"] is None
+    assert any("seed(s) 0 did not converge" in w for w in rec["warnings"])
+    # two different equilibria (a stand-in: the same sheet with its creases twice as stiff
+    # ends in another state) are counted apart, and an R spread above PATH_RTOL is warned about
+    other = simulate(p, h_mm=5.0, seed=2, k=2 * ok.model.k)
+    R1, R2 = (paths_record([(s, r)], s)["seeds"][0]["R_mm"] for s, r in ((1, ok), (2, other)))
+    assert abs(R2 / R1 - 1) > 0.01
+    chosen = 1 if ok.energy["total"] < other.energy["total"] else 2
+    rec = paths_record([(1, ok), (2, other)], chosen)
+    assert rec["n_equilibria"] == 2 and rec["R_mm_range"] == [min(R1, R2), max(R1, R2)]
+    assert any("depends on the folding path: 2 equilibria" in w for w in rec["warnings"])
