@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from accordion.provenance import code_version
+from accordion.provenance import code_version, software
 
 __all__ = ["canonical", "param_key", "expand_grid", "open_db", "done_keys", "run_one", "run_sweep", "records",
            "store", "PARAM_DEFAULTS"]
@@ -28,7 +28,10 @@ log = logging.getLogger("creaselab.sweep")
 
 #: Every parameter of a run, with its default (interface units: mm, deg, GPa).
 PARAM_DEFAULTS = {"N": None, "l_mm": None, "w_mm": None, "t_mm": 0.1, "E_GPa": 4.0, "nu": 0.4,
-                  "psi0_deg": 90.0, "resolution": "coarse", "holes": False, "h_mm": None}
+                  "psi0_deg": 90.0, "resolution": "coarse", "holes": False, "h_mm": None, "seed": 0}
+#: parameters added after records were made: at these values they are left out of the key, so
+#: those records keep theirs (the seed of the imperfection, 2026-12-14: docs/figures/sweep.sqlite)
+KEY_NEUTRAL = {"seed": 0}
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS runs (
@@ -67,6 +70,8 @@ def canonical(params: dict) -> dict:
             out[k] = str(v)
         elif k == "holes":
             out[k] = v if isinstance(v, bool) else str(v).lower() in ("1", "true", "yes")
+        elif k == "seed":
+            out[k] = int(v)
         elif k == "h_mm":  # an element size replaces the named resolution (as simulate-accordion --h-mm)
             out[k] = None if v is None or str(v).lower() in ("", "none") else float(v)
         else:
@@ -75,8 +80,10 @@ def canonical(params: dict) -> dict:
 
 
 def param_key(params: dict) -> str:
-    """SHA-256 of the canonical parameters (sorted JSON)."""
-    return hashlib.sha256(json.dumps(canonical(params), sort_keys=True).encode()).hexdigest()
+    """SHA-256 of the canonical parameters (sorted JSON), without those at their
+    :data:`KEY_NEUTRAL` value."""
+    p = {k: v for k, v in canonical(params).items() if k not in KEY_NEUTRAL or v != KEY_NEUTRAL[k]}
+    return hashlib.sha256(json.dumps(p, sort_keys=True).encode()).hexdigest()
 
 
 def expand_grid(spec: str) -> list[dict]:
@@ -122,7 +129,7 @@ def run_one(params: dict, timeout: float | None = None) -> dict:
     except ValueError as exc:
         return {"key": param_key(p), "params": p, "status": "invalid", "message": str(exc), "result": None,
                 "elapsed_s": 0.0}
-    kw = {"timeout": timeout}
+    kw = {"timeout": timeout, "seed": p["seed"]}
     if p["h_mm"] is not None:
         kw["h_mm"] = p["h_mm"]
     if p["holes"]:
@@ -138,6 +145,7 @@ def run_one(params: dict, timeout: float | None = None) -> dict:
     summary = summarize(res, p["resolution"] if p["h_mm"] is None else "h_mm", "sweep", p["h_mm"])
     summary.pop("crease_points", None)  # large; the shape can be recomputed from the parameters
     summary.pop("elapsed_s", None)
+    summary["software"] = software()  # which libraries made it (the code_version column: which code)
     return {"key": param_key(p), "params": p, "status": "ok", "message": "converged", "result": summary,
             "elapsed_s": time.perf_counter() - t0}
 
@@ -252,12 +260,14 @@ def _one_thread():
 
 
 def records(con: sqlite3.Connection, status: str | None = "ok") -> list[dict]:
-    """All records (optionally of one status) as dicts with parsed params/result."""
+    """All records (optionally of one status) as dicts with parsed params/result; a record
+    made before a :data:`KEY_NEUTRAL` parameter existed reads as having its neutral value
+    (it was run with it)."""
     q = "SELECT key, params, status, message, result, elapsed_s, code_version FROM runs"
     rows = con.execute(q + (" WHERE status = ?" if status else ""), (status,) if status else ()).fetchall()
     out = []
     for key, params, st, msg, result, el, ver in rows:
-        out.append({"key": key, "params": json.loads(params), "status": st, "message": msg,
+        out.append({"key": key, "params": {**KEY_NEUTRAL, **json.loads(params)}, "status": st, "message": msg,
                     "result": None if result is None else json.loads(result), "elapsed_s": el,
                     "code_version": ver})
     return out

@@ -26,7 +26,8 @@ def _parser() -> argparse.ArgumentParser:
     p = make_parser("sweep-accordion", "Run many simulations into a resumable SQLite database.")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--grid", help='axes "name=v1,v2;name=..." over N, l_mm, w_mm, t_mm, E_GPa, nu, psi0_deg, '
-                     "resolution, holes")
+                     "resolution, holes, h_mm, seed (of the imperfection: seed=0,1,2,3,4 measures how much R "
+                     "depends on the folding path)")
     src.add_argument("--list", type=Path, help="CSV with one run per row (same column names)")
     p.add_argument("--db", type=Path, default=Path("sweep.sqlite"), help="SQLite database (sweep.sqlite)")
     p.add_argument("--resolution", choices=["coarse", "medium", "fine"], default=None,

@@ -12,6 +12,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sim.design_cli import main as design_main
@@ -41,6 +42,31 @@ def test_element_size_is_a_parameter_of_its_own():
     assert a["status"] == b["status"] == "ok"
     assert a["result"]["params"]["h_mm"] == 10.0 and a["result"]["resolution"] == "h_mm"
     assert b["result"]["n_dofs"] > a["result"]["n_dofs"]  # the element size reached the mesh
+
+
+def test_the_imperfection_seed_is_a_parameter_and_old_records_keep_their_keys():
+    """seed (2026-12-14) is left out of the key at its neutral value 0, so every record of
+    the committed reproduction sweep (docs/figures/sweep.sqlite, made before it existed)
+    keeps its key and reads as seed 0; another seed is another run, folded with that seed."""
+    import sqlite3
+
+    from accordion.pattern import Pattern
+    from sim.observables import measure_R
+    from sim.simulate import simulate
+    from sim.sweep import canonical, records, run_one
+
+    con = sqlite3.connect(ROOT / "docs" / "figures" / "sweep.sqlite")
+    recs = records(con, status=None)
+    assert len(recs) > 100 and all(param_key(r["params"]) == r["key"] for r in recs)
+    assert all(r["params"]["seed"] == 0 for r in recs)
+    base = {"N": 5, "l_mm": 20.0, "w_mm": 10.0}
+    assert canonical(base)["seed"] == 0 and param_key({**base, "seed": "0"}) == param_key(base)
+    assert param_key({**base, "seed": 1}) != param_key(base)
+    rec = run_one({**base, "seed": 3})
+    assert rec["status"] == "ok" and rec["params"]["seed"] == 3
+    R = measure_R(simulate(Pattern(N=5, l=20.0, w=10.0), "coarse", seed=3))[0].R
+    assert rec["result"]["R_mm"] == pytest.approx(R, rel=1e-9)
+    assert rec["result"]["software"]["packages"]["numpy"] == np.__version__
 
 
 def test_small_sweep_and_rerun_skips(tmp_path, capsys):
