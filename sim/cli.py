@@ -70,8 +70,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--seeds", type=positive_int, default=1,
                    help="fold with K imperfection seeds (--seed, --seed + 1, ...) and report the equilibrium of "
                    "lowest energy, with R of every one in the JSON's 'paths' and a warning when they differ by "
-                   f"more than {PATH_RTOL:.0%}: the sheet has several equilibria and which one the folding reaches "
-                   "can depend on the imperfection (1: one folding). Needs one mesh for every seed "
+                   f"more than {100 * PATH_RTOL:g}%%: the sheet has several equilibria and which one the folding "
+                   "reaches can depend on the imperfection (1: one folding). Needs one mesh for every seed "
                    "(--resolution coarse/medium/fine or --h-mm); --timeout applies to each folding")
     p.add_argument("--holes", action="store_true",
                    help="holes of radius r = sqrt(2) S0 at the vertices (as in the paper; needs 4 r <= w); the "
@@ -449,7 +449,10 @@ def _handler(args, out) -> dict:
     if not res.success:
         hint = ("a larger --timeout (the same command again resumes from the last finished stage)"
                 if out.root is not None and "timeout" in res.message else "a larger --timeout")
-        raise AnalysisError(f"the solver did not converge ({res.message}, residual {res.residual_norm:.3g} N "
+        which = "" if len(runs) == 1 else (
+            f"none of the imperfection seeds {runs[0][0]}-{runs[-1][0]} converged ("
+            + "; ".join(f"seed {r[0]}: {r[1].message}" for r in runs) + "); ")
+        raise AnalysisError(f"{which}the solver did not converge ({res.message}, residual {res.residual_norm:.3g} N "
                             f"after {res.newton_iterations} Newton iterations); try --steps 10, a larger "
                             f"--max-iter, {hint}, or "
                             + ("a larger --h-mm (with --holes the creases' elements stay <= r/3)" if args.holes
@@ -479,8 +482,9 @@ def _handler(args, out) -> dict:
 
 
 def paths_record(runs, chosen: int) -> dict:
-    """The JSON's ``paths`` for ``--seeds``: per seed its R, total energy (J), Newton
-    iterations and model; the seed reported (``chosen``: the lowest energy among the converged
+    """The JSON's ``paths`` for ``--seeds``: per seed its R (null where the result's would be),
+    total energy (J), Newton iterations, model, message and whether it resumed from
+    checkpoints; the seed reported (``chosen``: the lowest energy among the converged
     ones), how many distinct equilibria the seeds reached (PATH_SAME_E, PATH_SAME_R), and R's
     range and spread relative to the reported R.  ``runs``: (seed, SimResult, ...) tuples.
     A ``warnings`` list (for the result's) says when R moves by more than PATH_RTOL or seeds
@@ -489,13 +493,16 @@ def paths_record(runs, chosen: int) -> dict:
 
     seeds, found = [], []
     for seed, res, *_ in runs:
-        R = measure_R(res)[0].R if res.success else None
+        # R as the result reports it: null for a crease straight within its uncertainty or
+        # zig-zagging (MeasuredR.to_dict), not the huge radius of a nearly straight fit
+        R = measure_R(res)[0].to_dict("mm")["R_mm"] if res.success else None
         R = None if R is None or not np.isfinite(R) else float(R)
         E = float(res.energy["total"])
         seeds.append({"seed": seed, "converged": bool(res.success), "R_mm": R,
                       "energy_total_J": E * NMM_TO_J if res.success else None,
                       "newton_iterations": int(res.newton_iterations),
-                      "model": "half" if res.model.is_half else "full", "message": res.message})
+                      "model": "half" if res.model.is_half else "full", "message": res.message,
+                      "resumed": res.resumed is not None})
         if res.success and not any(abs(E - E2) <= PATH_SAME_E * abs(E2) and (
                 R == R2 or (R is not None and R2 is not None and abs(R - R2) <= PATH_SAME_R * abs(R2)))
                 for E2, R2 in found):
@@ -512,10 +519,14 @@ def paths_record(runs, chosen: int) -> dict:
             f"{runs[0][0]}-{runs[-1][0]}, "
             f"R = {min(Rs):.4g} to {max(Rs):.4g} mm ({spread:.1%} of the reported R); reported: the one of lowest "
             f"energy (seed {chosen}; the others in 'paths')")
-    failed = [d["seed"] for d in seeds if not d["converged"]]
+    failed = [d for d in seeds if not d["converged"]]
     if failed:
-        out["warnings"].append(f"imperfection seed(s) {', '.join(map(str, failed))} did not converge; the result is "
-                               "the lowest-energy one of the others")
+        timed_out = any("timeout" in d["message"] for d in failed)
+        out["warnings"].append(
+            f"imperfection seed(s) {', '.join(str(d['seed']) for d in failed)} did not converge; the result is the "
+            "lowest-energy one of the others" + (
+                " (a seed stopped by --timeout: the same command with a larger --timeout, with --out, resumes it "
+                "and may report another seed)" if timed_out else ""))
     return out
 
 

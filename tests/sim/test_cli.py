@@ -603,3 +603,48 @@ def test_a_seed_that_does_not_converge_is_named_and_passed_over():
     rec = paths_record([(1, ok), (2, other)], chosen)
     assert rec["n_equilibria"] == 2 and rec["R_mm_range"] == [min(R1, R2), max(R1, R2)]
     assert any("depends on the folding path: 2 equilibria" in w for w in rec["warnings"])
+
+
+def test_a_failed_seed_is_passed_over_and_all_failed_is_exit_3(monkeypatch, capsys):
+    """The first seed folded with --max-iter 1 (a real folding that stops unconverged): the
+    result is the second seed's, with a warning naming the first; every seed failing exits 3
+    with an error naming each."""
+    import sys
+
+    import sim.cli  # noqa: F401  (the module, for its _solve)
+
+    module = sys.modules["sim.cli"]
+    solve = module._solve
+
+    def first_stops_early(pattern, args, half):
+        if args.seed != 5:
+            return solve(pattern, args, half)
+        keep, args.max_iter = args.max_iter, 1
+        try:
+            return solve(pattern, args, half)
+        finally:
+            args.max_iter = keep
+
+    monkeypatch.setattr(module, "_solve", first_stops_early)
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--h-mm", "5", "--json", "--seeds", "2", "--seed", "5"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["params"]["seed"] == 6 and d["paths"]["chosen_seed"] == 6
+    assert [s["converged"] for s in d["paths"]["seeds"]] == [False, True]
+    assert any("seed(s) 5 did not converge" in w for w in d["warnings"])
+    monkeypatch.setattr(module, "_solve", solve)
+    assert main(argv + ["--max-iter", "1"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "none of the imperfection seeds 5-6 converged" in err and "seed 5:" in err and "seed 6:" in err
+
+
+def test_seeds_of_a_flat_sheet_report_no_radius_and_no_spread(capsys):
+    """At Psi0 = 179.9999 deg the crease is straight within its uncertainty: R is null for
+    every seed as in the result, and no spread is computed from the huge fitted radii."""
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--h-mm", "5", "--psi0-deg", "179.9999", "--json",
+            "--seeds", "2"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["R_mm"] is None and [s["R_mm"] for s in d["paths"]["seeds"]] == [None, None]
+    assert d["paths"]["R_spread"] is None and d["paths"]["R_mm_range"] is None
+    assert not any("depends on the folding path" in w for w in d["warnings"])
