@@ -77,8 +77,10 @@ def _handler(args, out) -> dict:
             bar.n = done
             bar.refresh()
         else:
-            log.info("[%d/%d] %s %s", done, total, rec["status"],
-                     {k: rec["params"][k] for k in ("N", "l_mm", "w_mm", "psi0_deg")})
+            shown = {k: rec["params"][k] for k in ("N", "l_mm", "w_mm", "psi0_deg")}
+            if rec["params"].get("seed"):  # runs that differ only by the imperfection's seed apart
+                shown["seed"] = rec["params"]["seed"]
+            log.info("[%d/%d] %s %s", done, total, rec["status"], shown)
 
     try:
         stats = run_sweep(con, sets, workers=args.workers, dask_address=args.dask, timeout=args.timeout,
