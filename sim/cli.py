@@ -463,9 +463,10 @@ def _handler(args, out) -> dict:
     result["params"]["seed"] = seed
     if warning:
         result["warnings"].append(warning)
-    result["paths"] = paths_record(runs, seed) if len(runs) > 1 else None
-    if result["paths"] is not None:
-        result["warnings"].extend(result["paths"].pop("warnings"))
+    result["paths"] = None
+    if len(runs) > 1:
+        result["paths"], warnings = paths_record(runs, seed)
+        result["warnings"].extend(warnings)
     _write_outputs(res, result, out)
     if any("--timeout" in w for w in result["warnings"]):
         # --resolution auto's refinement stopped at the --timeout: the levels it had begun stay
@@ -481,14 +482,14 @@ def _handler(args, out) -> dict:
     return result
 
 
-def paths_record(runs, chosen: int) -> dict:
+def paths_record(runs, chosen: int) -> tuple[dict, list[str]]:
     """The JSON's ``paths`` for ``--seeds``: per seed its R (null where the result's would be),
     total energy (J), Newton iterations, model, message and whether it resumed from
     checkpoints; the seed reported (``chosen``: the lowest energy among the converged
     ones), how many distinct equilibria the seeds reached (PATH_SAME_E, PATH_SAME_R), and R's
     range and spread relative to the reported R.  ``runs``: (seed, SimResult, ...) tuples.
-    A ``warnings`` list (for the result's) says when R moves by more than PATH_RTOL or seeds
-    did not converge."""
+    Returns the record and the warnings for the result: R moving by more than PATH_RTOL,
+    seeds that did not converge."""
     from .observables import measure_R
 
     seeds, found = [], []
@@ -511,10 +512,10 @@ def paths_record(runs, chosen: int) -> dict:
     R0 = next(d["R_mm"] for d in seeds if d["seed"] == chosen)
     spread = (max(Rs) - min(Rs)) / R0 if Rs and R0 else None
     out = {"seeds": seeds, "chosen_seed": chosen, "rule": "the lowest total energy among the converged seeds",
-           "n_equilibria": len(found), "R_mm_range": [min(Rs), max(Rs)] if Rs else None, "R_spread": spread,
-           "warnings": []}
+           "n_equilibria": len(found), "R_mm_range": [min(Rs), max(Rs)] if Rs else None, "R_spread": spread}
+    warnings = []
     if spread is not None and spread > PATH_RTOL:
-        out["warnings"].append(
+        warnings.append(
             f"R depends on the folding path: {len(found)} equilibria over imperfection seeds "
             f"{runs[0][0]}-{runs[-1][0]}, "
             f"R = {min(Rs):.4g} to {max(Rs):.4g} mm ({spread:.1%} of the reported R); reported: the one of lowest "
@@ -522,12 +523,12 @@ def paths_record(runs, chosen: int) -> dict:
     failed = [d for d in seeds if not d["converged"]]
     if failed:
         timed_out = any("timeout" in d["message"] for d in failed)
-        out["warnings"].append(
+        warnings.append(
             f"imperfection seed(s) {', '.join(str(d['seed']) for d in failed)} did not converge; the result is the "
             "lowest-energy one of the others" + (
                 " (a seed stopped by --timeout: the same command with a larger --timeout, with --out, resumes it "
                 "and may report another seed)" if timed_out else ""))
-    return out
+    return out, warnings
 
 
 def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | None = None) -> dict:

@@ -589,20 +589,20 @@ def test_a_seed_that_does_not_converge_is_named_and_passed_over():
     failed = simulate(p, h_mm=5.0, seed=0, max_iter=1)
     ok = simulate(p, h_mm=5.0, seed=1)
     assert not failed.success and ok.success
-    rec = paths_record([(0, failed), (1, ok)], 1)
+    rec, warnings = paths_record([(0, failed), (1, ok)], 1)
     assert rec["n_equilibria"] == 1 and rec["R_spread"] == 0.0
     assert rec["seeds"][0]["converged"] is False and rec["seeds"][0]["R_mm"] is None
     assert rec["seeds"][0]["energy_total_J"] is None
-    assert any("seed(s) 0 did not converge" in w for w in rec["warnings"])
+    assert any("seed(s) 0 did not converge" in w for w in warnings)
     # two different equilibria (a stand-in: the same sheet with its creases twice as stiff
     # ends in another state) are counted apart, and an R spread above PATH_RTOL is warned about
     other = simulate(p, h_mm=5.0, seed=2, k=2 * ok.model.k)
-    R1, R2 = (paths_record([(s, r)], s)["seeds"][0]["R_mm"] for s, r in ((1, ok), (2, other)))
+    R1, R2 = (paths_record([(s, r)], s)[0]["seeds"][0]["R_mm"] for s, r in ((1, ok), (2, other)))
     assert abs(R2 / R1 - 1) > 0.01
     chosen = 1 if ok.energy["total"] < other.energy["total"] else 2
-    rec = paths_record([(1, ok), (2, other)], chosen)
+    rec, warnings = paths_record([(1, ok), (2, other)], chosen)
     assert rec["n_equilibria"] == 2 and rec["R_mm_range"] == [min(R1, R2), max(R1, R2)]
-    assert any("depends on the folding path: 2 equilibria" in w for w in rec["warnings"])
+    assert any("depends on the folding path: 2 equilibria" in w for w in warnings)
 
 
 def test_a_failed_seed_is_passed_over_and_all_failed_is_exit_3(monkeypatch, capsys):
