@@ -272,6 +272,12 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     elapsed_before = 0.0
     resumed = None
     ck_name = ck_key = None
+    # the arguments a fresh call of this run passes on unchanged (a damaged checkpoint's
+    # restart, the fallback from a failed start)
+    again_kw = dict(h_mm=h_mm, half=half, k=k, n_steps=n_steps, max_iter=max_iter, imperfection=imperfection,
+                    seed=seed, check_stability=check_stability, max_dofs_stability=max_dofs_stability,
+                    holes=holes, mirror_check=mirror_check, crease_strain=crease_strain, sizes=sizes,
+                    linear_solver=linear_solver)
     if checkpoint is not None and not hand_made:
         ck_key = run_key(code_fingerprint(), pattern, resolution, h_mm, half, k, n_steps, max_iter, imperfection,
                          seed, check_stability, max_dofs_stability, holes, mirror_check, crease_strain, sizes,
@@ -308,11 +314,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                          len(stages), _fmt(prev))
         except (KeyError, TypeError, ValueError) as exc:  # a damaged snapshot: fold from the start
             log.warning("simulate: the checkpoint %s is not usable (%s); folding from the start", ck_name, exc)
-            return simulate(pattern, resolution, h_mm=h_mm, half=half, k=k, n_steps=n_steps, max_iter=max_iter,
-                            timeout=timeout, imperfection=imperfection, seed=seed, check_stability=check_stability,
-                            max_dofs_stability=max_dofs_stability, holes=holes, mirror_check=mirror_check,
-                            crease_strain=crease_strain, sizes=sizes, start=start, linear_solver=linear_solver,
-                            checkpoint=_ignoring(checkpoint, ck_name))
+            return simulate(pattern, resolution, timeout=timeout, start=start,
+                            checkpoint=_ignoring(checkpoint, ck_name), **again_kw)
 
     def save_checkpoint():
         """The run after a finished stage, for a later call to resume from."""
@@ -421,11 +424,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         left = None if deadline is None else deadline - time.perf_counter()
         # (a hand-made model passed on would turn the checkpoints off: before 2026-12-14,
         # fifteenth session, the model was passed on without the mirror check)
-        again = simulate(pattern, resolution, h_mm=h_mm, half=half, k=k, n_steps=n_steps, max_iter=max_iter,
-                         timeout=left, imperfection=imperfection, seed=seed, check_stability=check_stability,
-                         max_dofs_stability=max_dofs_stability, model=model if hand_made else None,
-                         holes=holes, mirror_check=mirror_check, crease_strain=crease_strain, sizes=sizes,
-                         linear_solver=linear_solver, checkpoint=checkpoint)
+        again = simulate(pattern, resolution, timeout=left, model=model if hand_made else None,
+                         checkpoint=checkpoint, **again_kw)
         start_info["fallback"] = True
         # the failed attempt's stage record stays first: the stages' nit add up to the count
         return dataclasses.replace(again, newton_iterations=again.newton_iterations + nit,
