@@ -65,8 +65,12 @@ def _combine(x, nodes, C, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def plate_kernel(x, nodes, coef, area, B, nu, order):
+def plate_kernel(x, nodes, coef, area, rest, B, nu, order):
     """Energy (k,), gradient (k, 27) and Hessian (k, 27, 27) of every stencil.
+
+    ``rest`` (k, 3): the rest second fundamental form (II_uu, II_vv, II_uv) of each stencil,
+    1/mm (zero for a flat sheet; the crease bands of ``sim.plate.band_rest_curvature``): the
+    energy is W(s - rest), whose derivatives in z are those of W with s - rest in w_q.
 
     ``order`` 0 fills only the energy, 1 also the gradient, 2 all three (the unused arrays
     are returned with zero size).
@@ -86,14 +90,17 @@ def plate_kernel(x, nodes, coef, area, B, nu, order):
         for q in range(3):
             sq[q] = z[2 + q, 0] * n[0] + z[2 + q, 1] * n[1] + z[2 + q, 2] * n[2]
         BA = B * area[s]
-        tr = sq[0] + sq[1]
-        energy[s] = 0.5 * BA * (tr * tr - 2.0 * (1.0 - nu) * (sq[0] * sq[1] - sq[2] * sq[2]))
+        dv = np.empty(3)
+        for q in range(3):
+            dv[q] = sq[q] - rest[s, q]
+        tr = dv[0] + dv[1]
+        energy[s] = 0.5 * BA * (tr * tr - 2.0 * (1.0 - nu) * (dv[0] * dv[1] - dv[2] * dv[2]))
         if order == 0:
             continue
         w = np.empty(3)
-        w[0] = BA * (tr - (1.0 - nu) * sq[1])
-        w[1] = BA * (tr - (1.0 - nu) * sq[0])
-        w[2] = 2.0 * (1.0 - nu) * BA * sq[2]
+        w[0] = BA * (tr - (1.0 - nu) * dv[1])
+        w[1] = BA * (tr - (1.0 - nu) * dv[0])
+        w[2] = 2.0 * (1.0 - nu) * BA * dv[2]
         # G[q] = ds_q/dz (15,)
         G = np.zeros((3, 15))
         y = np.empty(3)

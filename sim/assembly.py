@@ -35,7 +35,7 @@ from .crease_bars import bar_energy
 from .hinge import fold_angle_derivatives, hinge_energy
 from .membrane import membrane_energy, rest_shape
 from .mesh import BENDING, CENTRAL, TRANSVERSE, Mesh
-from .plate import plate_energy, plate_stencils
+from .plate import band_rest_curvature, boundary_vertices, plate_energy, plate_stencils
 
 __all__ = ["Model", "Evaluation", "build_model", "evaluate", "hinge_angles"]
 
@@ -79,6 +79,14 @@ class Model:
         (:mod:`sim.crease_bars`; eps signed, + mountain), None when ``crease_strain`` is 0.
     crease_strain : float
         eps_T of a mountain at full fold (0: creases keep their length).
+    band : (rest_central (k, 3), rest_transverse (k, 3), kind (k,)) or None
+        The crease-band model (``build_model(crease_band=True)``): the plate stencils' rest
+        curvature per crease family at full fold (:func:`sim.plate.band_rest_curvature`) and
+        which band each stencil is in; None for line hinges.
+    phi_t_hinge : (c,) float ndarray or None
+        Band model: the transverse family's share of each hinge's rest angle (the central
+        family's is ``phi_c_hinge``); None for line hinges, whose rest angle is all one
+        family's (that of their kind).
     """
 
     mesh: Mesh
@@ -101,6 +109,8 @@ class Model:
     _pattern: tuple
     bars: tuple | None = None
     crease_strain: float = 0.0
+    band: tuple | None = None
+    phi_t_hinge: np.ndarray | None = None
     #: index arrays :func:`evaluate` needs at every call (:func:`_evaluation_index`)
     _index: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -125,7 +135,8 @@ class Evaluation:
 
 
 def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.pi / 2,
-                S0: float | None = None, k: float | None = None, fixed=(), crease_strain: float = 0.0) -> Model:
+                S0: float | None = None, k: float | None = None, fixed=(), crease_strain: float = 0.0,
+                crease_band: bool = False) -> Model:
     """Precompute stiffnesses, rest angles and the sparsity pattern of a mesh.
 
     Parameters
@@ -147,15 +158,30 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
         proportion to the folding progress like the rest angle: the mid-surface strain of
         the paper's thermally folded creases (:func:`sim.crease_bars.thermal_crease_strain`).
         0 (default): no bars.
+    crease_band : bool
+        Model each crease as a band of the plate 2 S0 wide with the rest curvature (pi -
+        Psi0) / (2 S0) across it (the paper's FEM, supplementary materials) instead of a line
+        hinge of stiffness k: the plate stencils span the crease lines and carry the rest
+        curvature (:func:`sim.plate.band_rest_curvature`); the line hinges keep only the
+        free-boundary dihedral hinges (rest angle: the band's fold between the two
+        triangles' centroids).  Needs a grid mesh, a full model and no ``k`` (the band's
+        stiffness is B over its width, k = B / (2 S0) when it bends uniformly).
     """
     B = E * t**3 / (12.0 * (1.0 - nu**2))
     S0 = 3.0 * t if S0 is None else S0
+    if crease_band:
+        if mesh.cells != "diagonal" or mesh.pattern is None:
+            raise ValueError("the crease-band model needs a grid (shell) mesh of a pattern, not coarse")
+        if mesh.mirror_y is not None:
+            raise ValueError("the crease-band model needs the full model (no mirror plane)")
+        if k is not None:
+            raise ValueError("the crease-band model takes its stiffness from B and S0: k cannot be set")
     if k is None:
         k = B / (2.0 * S0)
     X = mesh.vertices
     G, area = rest_shape(X, mesh.faces)
     creases = np.flatnonzero(mesh.hinge_kind != BENDING)
-    creases = np.concatenate([creases, _boundary_face_hinges(mesh)])
+    creases = np.concatenate([creases, _boundary_face_hinges(mesh, free_creases=crease_band)])
     h = mesh.hinges[creases]
     elen = np.linalg.norm(X[h[:, 1]] - X[h[:, 0]], axis=1)
     A12 = 0.5 * (np.linalg.norm(np.cross(X[h[:, 1]] - X[h[:, 0]], X[h[:, 2]] - X[h[:, 0]]), axis=1)
@@ -166,9 +192,17 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     fold = np.pi - psi0
     phi_c = -mesh.hinge_sign[creases] * fold
     phi_cg = -mesh.ghost_sign * fold
+    phi_t = band = None
+    if crease_band:
+        free = boundary_vertices(mesh)
+        on_free = free[h[:, :2]].any(axis=1)
+        K = np.where(on_free, B * elen**2 / A12, 0.0)
+        phi_c, phi_t = _band_hinge_rest(mesh, h, S0, fold)
     fixed = np.asarray(fixed, int)
     if mesh.cells == "diagonal":
-        plate = plate_stencils(mesh)
+        plate = plate_stencils(mesh, across_creases=crease_band)
+        if crease_band:
+            band = band_rest_curvature(mesh, mesh.pattern, plate[0], S0, fold)
         Kb = sp.csr_matrix((3 * mesh.n_vertices, 3 * mesh.n_vertices))
     else:
         plate = None
@@ -181,7 +215,53 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
                         Kb_free)
     index = _evaluation_index(mesh, creases, plate, bars)
     return Model(mesh, E, nu, t, B, float(k), G, area, creases, K, Kg, phi_c.astype(float),
-                 phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern, bars, float(crease_strain), index)
+                 phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern, bars, float(crease_strain), band=band,
+                 phi_t_hinge=phi_t, _index=index)
+
+
+def _band_profile(u: np.ndarray, centre, S0: float, fold) -> tuple[np.ndarray, np.ndarray]:
+    """The developable fold of one band taken alone: the flat coordinate u (mm) across a band
+    [centre - S0, centre + S0] bent uniformly by ``fold`` (radians, valley positive: towards +z)
+    maps to (U, Z), mm, in closed form (the tangent turns as theta(u) = fold (clip((u - centre +
+    S0) / 2 S0, 0, 1) - 1/2), U' = cos theta, Z' = sin theta; U = u and Z = 0 at the centre)."""
+    fold = np.broadcast_to(np.asarray(fold, float), np.shape(u))
+    d = np.asarray(u, float) - centre
+    kappa = fold / (2.0 * S0)
+    a = np.clip(d, -S0, S0)  # the part inside the band
+    small = np.abs(kappa) < 1e-12
+    ks = np.where(small, 1.0, kappa)
+    th = kappa * a
+    # inside: U = sin(th) / kappa, Z = (1 - cos th) / kappa (about the centre, where theta = 0)
+    U_in = np.where(small, a, np.sin(th) / ks)
+    Z_in = np.where(small, 0.0, (1.0 - np.cos(th)) / ks)
+    rest = d - a  # beyond the band's edge, a straight line at theta = +-fold / 2
+    return U_in + rest * np.cos(th), Z_in + rest * np.sin(th)
+
+
+def _band_hinge_rest(mesh: Mesh, h: np.ndarray, S0: float, fold: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rest angles (radians, valley positive) of hinges in the crease-band model, by family:
+    the fold angle of each hinge where the nearest band of that family, taken alone, has its
+    stress-free shape (:func:`_band_profile`; the central band in x, the hinge's transverse
+    band in y with its side's mountain or valley), so that a single band's developable fold
+    costs these hinges nothing on any grid.  Zero for a hinge outside the bands."""
+    from .hinge import fold_angle
+
+    p = mesh.pattern
+    P = mesh.vertices[h]  # (c, 4, 3)
+    xm = P[:, :2, 0].mean(axis=1)
+    ym = P[:, :2, 1].mean(axis=1)
+    i = np.clip(np.rint(ym / p.w), 1, p.N).astype(int)
+    sign = np.array([[1.0 if p.transverse_assignment(j, side) == "V" else -1.0 for side in ("left", "right")]
+                     for j in range(1, p.N + 1)])
+    st = np.where(xm < 0, sign[i - 1, 0], sign[i - 1, 1])
+    out = []
+    for axis, centre, f in ((0, 0.0, -fold * np.ones(len(h))), (1, (i * p.w)[:, None], (st * fold)[:, None])):
+        Q = P.copy()
+        U, Z = _band_profile(P[:, :, axis], centre, S0, f if axis == 1 else f[:, None])
+        Q[:, :, axis], Q[:, :, 2] = U + (centre if axis == 1 else 0.0), Z
+        phi = fold_angle(Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3])
+        out.append(np.where(np.abs(phi) < 1e-14, 0.0, phi))
+    return out[0], out[1]
 
 
 def _evaluation_index(mesh: Mesh, creases: np.ndarray, plate, bars) -> dict:
@@ -215,7 +295,7 @@ def _crease_bars(mesh: Mesh, EA: float, eps: float):
     return nodes, L0, ea, eps * sign, kind
 
 
-def _boundary_face_hinges(mesh: Mesh) -> np.ndarray:
+def _boundary_face_hinges(mesh: Mesh, free_creases: bool = False) -> np.ndarray:
     """Face hinges touching a free-boundary vertex.
 
     The bending stencils (sim.bending) leave out boundary vertices, and near a corner an
@@ -225,8 +305,13 @@ def _boundary_face_hinges(mesh: Mesh) -> np.ndarray:
     K = B |e|^2 / (A1 + A2) (Grinspun et al. 2003; with (K/2) phi^2 this weight stores
     (B/2) c^2 on a cylinder across a right-triangle grid, research/simulators.md).  This
     stiffens a one-element strip along the free edges, an O(h) error that vanishes under
-    refinement.
+    refinement.  ``free_creases`` (the crease-band model): a crease vertex on the boundary
+    is free too (no crease hinge holds it).
     """
+    if free_creases:
+        free = boundary_vertices(mesh)
+        face = np.flatnonzero(mesh.hinge_kind == BENDING)
+        return face[free[mesh.hinges[face][:, :2]].any(axis=1)]
     free = ~mesh.inside.copy()
     free[mesh.hinges[mesh.hinge_kind != BENDING, :2].ravel()] = False
     free[mesh.ghosts[:, :2].ravel()] = False
@@ -328,7 +413,11 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     scale = np.where(ix["central"], s_central, s_transverse)
     dat = fold_angle_derivatives(x[h[:, 0]], x[h[:, 1]], x[h[:, 2]], x[h[:, 3]], hessian=order >= 2,
                                  gradient=order >= 1)
-    eh, gh, Hh = hinge_energy(dat, model.K_hinge, scale * model.phi_c_hinge, order)
+    if model.phi_t_hinge is None:
+        rest = scale * model.phi_c_hinge
+    else:  # crease bands: a hinge's rest angle may have both families' shares
+        rest = s_central * model.phi_c_hinge + s_transverse * model.phi_t_hinge
+    eh, gh, Hh = hinge_energy(dat, model.K_hinge, rest, order)
     g = mesh.ghosts
     if len(g):
         gscale = np.where(ix["g_central"], s_central, s_transverse)
@@ -340,7 +429,8 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     xf = x.ravel()
     Kx = model.K_bend @ xf if model.K_bend.nnz else None
     if model.plate is not None:
-        ep, gp, Hp = plate_energy(x, *model.plate, model.B, model.nu, order)
+        band_rest = None if model.band is None else s_central * model.band[0] + s_transverse * model.band[1]
+        ep, gp, Hp = plate_energy(x, *model.plate, model.B, model.nu, order, band_rest)
     else:
         ep, gp, Hp = np.zeros(0), np.zeros((0, 27)), np.zeros((0, 27, 27))
     if model.bars is not None:
@@ -349,11 +439,16 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
         eb, gb, Hb = bar_energy(x, bn, L0, EA, rest, order)
     else:
         eb, gb, Hb = np.zeros(0), np.zeros((0, 6)), np.zeros((0, 6, 6))
+    if model.band is None:
+        ep_face, ep_c, ep_t = float(ep.sum()), 0.0, 0.0
+    else:  # the bands' bending is the creases' energy
+        bk = model.band[2]
+        ep_face, ep_c, ep_t = (float(ep[bk == j].sum()) for j in (0, 1, 2))
     by_kind = {
         "membrane": float(em.sum()),
-        "bending": float((0.5 * xf @ Kx if Kx is not None else 0.0) + eh[ix["bending"]].sum() + ep.sum()),
-        "crease_central": float(eh[ix["c"]].sum() + eg[ix["gc"]].sum()),
-        "crease_transverse": float(eh[ix["t"]].sum() + eg[ix["gt"]].sum()),
+        "bending": float((0.5 * xf @ Kx if Kx is not None else 0.0) + eh[ix["bending"]].sum() + ep_face),
+        "crease_central": float(eh[ix["c"]].sum() + eg[ix["gc"]].sum()) + ep_c,
+        "crease_transverse": float(eh[ix["t"]].sum() + eg[ix["gt"]].sum()) + ep_t,
     }
     if model.bars is not None:
         by_kind["crease_stretch"] = float(eb.sum())

@@ -78,6 +78,11 @@ def _parser() -> argparse.ArgumentParser:
                    "elements at the creases become at most r/3 (medium, fine, --h-mm), and --resolution auto "
                    "refines them to r/3, r/6, r/12, each level started from the one before. Without holes R "
                    "keeps moving with that element size.")
+    p.add_argument("--crease-band", action="store_true",
+                   help="model every crease as the paper's FEM does: a band of the sheet 2 S0 wide whose rest "
+                   "curvature (pi - Psi0) / (2 S0) folds it, instead of a line hinge of stiffness B / (2 S0); "
+                   "needs --holes (whose mesh resolves the bands) and the full model (--model auto or full), "
+                   "not --k-N. Folds from flat.")
     p.add_argument("--thermal-creases", action="store_true",
                    help="fold the creases as the paper's FEM does, by heating one side: their mid-surface "
                    "also stretches along the crease, by (pi - Psi0) t / (2 A S0) with A = 2.8 (+ mountain, "
@@ -100,7 +105,8 @@ def _simulate_kw(args, pattern, half) -> dict:
     eps = thermal_crease_strain(pattern.psi0, pattern.t, pattern.S0) if args.thermal_creases else 0.0
     return {"half": half, "k": args.k_N, "n_steps": args.steps, "mirror_check": args.model == "auto",
             "max_iter": args.max_iter, "seed": args.seed, "holes": args.holes, "crease_strain": eps,
-            "linear_solver": args.linear_solver, "checkpoint": getattr(args, "checkpoint", None)}
+            "linear_solver": args.linear_solver, "checkpoint": getattr(args, "checkpoint", None),
+            "crease_band": bool(getattr(args, "crease_band", False))}
 
 
 #: names of the stage checkpoints simulate-accordion keeps in --out DIR while it works
@@ -163,6 +169,8 @@ def _holes_start(pattern, args, half, timeout):
     sequencing")."""
     from .simulate import simulate
 
+    if args.crease_band:  # the bands need the holes' elements: no line-hinge start
+        return None
     kw = {**_simulate_kw(args, pattern, half), "holes": False, "mirror_check": False}
     pre = simulate(pattern, "medium", timeout=timeout, **kw)
     if pre.success:
@@ -267,7 +275,7 @@ def _extra_level(pattern, args, half, start, sizes, label, t0, chain):
 
     half = start.model.is_half
     try:
-        mesh = accordion_mesh(pattern, half=half, holes=True, sizes=sizes)
+        mesh = accordion_mesh(pattern, half=half, holes=True, sizes=sizes, band=args.crease_band)
         n_dofs = 3 * int(mesh.in_faces.sum())
         if n_dofs > AUTO_FACE_MAX_DOFS:
             return None, None, f"{label} would need ~{n_dofs} DOFs (more than {AUTO_FACE_MAX_DOFS})"
@@ -407,6 +415,18 @@ def _handler(args, out) -> dict:
                          "can fold (the paper's patterns have N <= 19)")
     if args.model == "half" and not pattern.symmetric_half:
         raise InputError(f"--model half needs an odd N (got N={pattern.N}); use --model full")
+    if args.crease_band:
+        if not args.holes:
+            raise InputError("--crease-band needs --holes: the bands cross at the vertices, where the paper's "
+                             "model has its holes, and the holes' mesh is the one whose elements resolve the bands")
+        if args.model == "half":
+            raise InputError("--crease-band folds the full model (the half model's mirror crease would need "
+                             "mirrored plate stencils): use --model auto or full")
+        if args.k_N is not None:
+            raise InputError("--crease-band takes the creases' stiffness from B and S0 (the band's width): "
+                             "--k-N cannot be given with it")
+        if args.h_mm is None and args.resolution == "coarse":
+            raise InputError("--crease-band needs a shell mesh: use --resolution medium/fine or --h-mm")
     if args.holes:
         try:
             check_holes(pattern)
@@ -459,6 +479,7 @@ def _handler(args, out) -> dict:
                                else "a coarser --resolution"))
     result = summarize(res, resolution, reason, h_mm)
     result["params"]["holes"] = bool(args.holes)
+    result["params"]["crease_model"] = "band" if args.crease_band else "hinge"
     result["params"]["linear_solver"] = res.linear_solver
     result["params"]["seed"] = seed
     if warning:

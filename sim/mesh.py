@@ -73,6 +73,8 @@ class Mesh:
     used : (n,) bool ndarray or None
         Nodes that belong to a triangle; None when all do.  Grid nodes inside the holes at
         the vertices keep their index (so that ``corner`` stays valid) but no triangle.
+    pattern : Pattern or None
+        The pattern whose creases the hinges follow (None for a plain plate).
     """
 
     vertices: np.ndarray
@@ -91,6 +93,7 @@ class Mesh:
     inside: np.ndarray
     cells: str = "crossed"
     used: np.ndarray | None = None
+    pattern: Pattern | None = None
 
     @property
     def h_min(self) -> float:
@@ -291,7 +294,7 @@ def build_mesh(xs, ys, pattern: Pattern | None = None, mirror_y: float | None = 
     if used is not None:
         inside &= used
     return Mesh(vertices, faces, hinges, kind, sign, crease, ghosts, gk, gs, gc, mirror_y,
-                np.asarray(xs, float), np.asarray(ys, float), inside, cells, used)
+                np.asarray(xs, float), np.asarray(ys, float), inside, cells, used, pattern)
 
 
 def check_holes(pattern: Pattern) -> None:
@@ -309,9 +312,33 @@ def check_holes(pattern: Pattern) -> None:
                          "4 r <= w and 2 r <= l")
 
 
+def band_aligned_nodes(a: float, b: float, h_min: float, h_max: float, S0: float, growth: float = 0.3,
+                       bands: tuple[bool, bool] = (True, True)) -> np.ndarray:
+    """Nodes on [a, b] as :func:`graded_nodes`, but uniform across a crease band at the ends
+    ``bands`` names: spacing h = S0 / (m + 1/2) <= h_min from that end to (m + 1) h, so that
+    the dual cell of every node lies either in the band [end - S0, end + S0] or outside it
+    (the mid point between the m-th and (m+1)-th node is at S0) and the band's rest curvature
+    is integrated exactly (:func:`sim.plate.band_rest_curvature`); graded from h beyond."""
+    m = max(1, math.ceil(S0 / h_min - 0.5))
+    h = S0 / (m + 0.5)
+    edge = (m + 1) * h
+    lo = a + edge if bands[0] else a
+    hi = b - edge if bands[1] else b
+    if hi - lo < h:
+        raise ValueError(f"the crease bands (half-width S0 = {S0:.3g} mm) leave no face between {a:.3g} and "
+                         f"{b:.3g} mm")
+    inner = graded_nodes(lo, hi, h, max(h_max, h), growth)
+    ends = h * np.arange(m + 1)
+    parts = [a + ends] if bands[0] else []
+    parts.append(inner)
+    if bands[1]:
+        parts.append((b - ends)[::-1])
+    return np.concatenate(parts)
+
+
 def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
                    half: bool = False, growth: float = 0.3, holes: bool = False,
-                   sizes: tuple[float, float] | None = None) -> Mesh:
+                   sizes: tuple[float, float] | None = None, band: bool = False) -> Mesh:
     """Mesh of the accordion sheet (or its half y <= (N+1)/2 w for odd N with ``half``).
 
     Parameters
@@ -329,6 +356,10 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
     sizes : (h_min, h_max), mm, optional
         Explicit element sizes at the creases and inside the faces (a refinement study);
         overrides ``resolution`` and ``h_mm`` and, with holes, is used as given.
+    band : bool
+        The crease-band model's mesh (sim.assembly.build_model(crease_band=True)): uniform
+        spacing <= h_min across every crease's band of half-width S0, aligned so that the
+        nodes' dual cells end at the band's edges (:func:`band_aligned_nodes`), graded beyond.
     """
     if half and not pattern.symmetric_half:
         raise ValueError("a half model needs an odd N (mirror plane at crease (N+1)/2)")
@@ -351,9 +382,13 @@ def accordion_mesh(pattern: Pattern, resolution: str = "medium", h_mm: float | N
         ys = w * np.arange(n_faces_y + 1, dtype=float)
     else:
         h_min, h_max = sizes
-        xr = graded_nodes(0.0, l, h_min, h_max, growth)
+        if band:
+            xr = band_aligned_nodes(0.0, l, h_min, h_max, pattern.S0, growth, bands=(True, False))
+            yf = band_aligned_nodes(0.0, w, h_min, h_max, pattern.S0, growth)
+        else:
+            xr = graded_nodes(0.0, l, h_min, h_max, growth)
+            yf = graded_nodes(0.0, w, h_min, h_max, growth)
         xs = np.concatenate([-xr[::-1], xr[1:]])
-        yf = graded_nodes(0.0, w, h_min, h_max, growth)
         ys = np.concatenate([[0.0]] + [i * w + yf[1:] for i in range(n_faces_y)])
         ys[np.arange(0, len(ys), len(yf) - 1)] = w * np.arange(n_faces_y + 1)
     if len(xs) * len(ys) > MAX_NODES:

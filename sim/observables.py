@@ -117,6 +117,8 @@ def psi_edge(result) -> dict:
     ``psi_edge_dev2_deg2`` (mean of (Psi_edge - Psi0)^2 over all halves, deg^2).
     """
     model, mesh, pattern = result.model, result.mesh, result.pattern
+    if getattr(model, "band", None) is not None:
+        return _dev2(_band_psi_edge(result), pattern)
     phi, phig = hinge_angles(model, result.x)
     X = mesh.vertices
     l = pattern.l
@@ -139,10 +141,43 @@ def psi_edge(result) -> dict:
             j = pattern.N + 1 - i
             if j not in out:
                 out[j] = list(out[i])
+    return _dev2(out, pattern)
+
+
+def _dev2(out: dict, pattern) -> dict:
     psi0 = pattern.psi0_deg
     vals = np.array([v for i in sorted(out) for v in out[i]], float)
     dev2 = float(np.nanmean((vals - psi0) ** 2)) if vals.size else None
     return {"psi_edge_deg": {str(i): out[i] for i in sorted(out)}, "psi_edge_dev2_deg2": dev2}
+
+
+def _band_psi_edge(result) -> dict[int, list]:
+    """Psi_edge of the crease-band model: the opening angle between the free edge's last
+    column's triangles at y = i w -+ 2 S0, half a band's width outside the band (the fold is
+    spread over the band, so no single mesh edge carries it, and the faces bend sharply right
+    at its edge: the triangles touching it gave (Psi_edge - Psi0)^2 = 24.1, 22.5, 11.7 deg^2 at
+    h_min = r/3, r/6, r/12 on N=3 l=12 w=10 t=0.3), degrees."""
+    mesh, p, x = result.mesh, result.pattern, result.x
+    X = mesh.vertices
+    f = mesh.faces
+    S0 = p.S0
+    cy = X[f, 1].mean(axis=1)
+    lo_y, hi_y = X[f, 1].min(axis=1), X[f, 1].max(axis=1)
+    n = np.cross(x[f[:, 1]] - x[f[:, 0]], x[f[:, 2]] - x[f[:, 0]])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    out: dict[int, list] = {}
+    for side, edge in ((0, -p.l), (1, p.l)):
+        col = np.isclose(X[f, 0], edge, atol=1e-9 * p.l).any(axis=1)
+        for i in range(1, p.N + 1):
+            below = np.flatnonzero(col & (hi_y <= i * p.w - S0 + 1e-9))
+            above = np.flatnonzero(col & (lo_y >= i * p.w + S0 - 1e-9))
+            if not len(below) or not len(above):
+                continue
+            nb = n[below[np.argmin(np.abs(cy[below] - (i * p.w - 2 * S0)))]]
+            na = n[above[np.argmin(np.abs(cy[above] - (i * p.w + 2 * S0)))]]
+            c = nb @ na / (np.linalg.norm(nb) * np.linalg.norm(na))
+            out.setdefault(i, [math.nan, math.nan])[side] = math.degrees(math.pi - math.acos(np.clip(c, -1, 1)))
+    return out
 
 
 def twist_profile(result) -> dict:

@@ -39,14 +39,30 @@ from ._kernels import plate_kernel
 #: accordion._numba.call_sized)
 PARALLEL_MIN = {0: 25000, 1: 5000, 2: 1200}
 
-__all__ = ["plate_stencils", "plate_energy"]
+__all__ = ["plate_stencils", "plate_energy", "boundary_vertices", "band_fraction", "band_rest_curvature"]
 
 # stencil order
 C, E_, W_, N_, S_, NE, NW, SE, SW = range(9)
 
 
-def plate_stencils(mesh) -> tuple[np.ndarray, np.ndarray]:
+def boundary_vertices(mesh) -> np.ndarray:
+    """(n,) bool: the vertex is an end of a boundary edge (free edge, hole rim, mirror plane)."""
+    f = mesh.faces
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    uniq, count = np.unique(e[:, 0].astype(np.int64) * mesh.n_vertices + e[:, 1], return_counts=True)
+    b = uniq[count == 1]
+    out = np.zeros(mesh.n_vertices, bool)
+    out[b // mesh.n_vertices] = True
+    out[b % mesh.n_vertices] = True
+    return out
+
+
+def plate_stencils(mesh, across_creases: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Stencils of the grid vertices inside faces.
+
+    ``across_creases``: also at the vertices on the crease lines (every vertex that is not on
+    the boundary), the crease-band model, where a crease is a band of the plate with a rest
+    curvature (:func:`band_rest_curvature`) instead of a hinge line.
 
     Returns
     -------
@@ -61,7 +77,7 @@ def plate_stencils(mesh) -> tuple[np.ndarray, np.ndarray]:
     ii, jj = np.meshgrid(np.arange(1, nx - 1), np.arange(1, len(ys) - 1))
     ii, jj = ii.ravel(), jj.ravel()
     c = jj * nx + ii
-    keep = mesh.inside[c]
+    keep = (~boundary_vertices(mesh) & mesh.in_faces)[c] if across_creases else mesh.inside[c]
     if mesh.used is not None:  # stencils reaching into a hole are dropped
         nb = np.column_stack([c + 1, c - 1, c + nx, c - nx, c + nx + 1, c + nx - 1, c - nx + 1, c - nx - 1])
         keep &= mesh.used[nb].all(axis=1)
@@ -85,8 +101,63 @@ def plate_stencils(mesh) -> tuple[np.ndarray, np.ndarray]:
     return nodes, coef, 0.25 * (hE + hW) * (hN + hS)
 
 
+def band_fraction(a: np.ndarray, b: np.ndarray, centre: float | np.ndarray, S0: float) -> np.ndarray:
+    """Share of each interval [a, b] (mm) that lies in the band [centre - S0, centre + S0]."""
+    lo = np.maximum(a, centre - S0)
+    hi = np.minimum(b, centre + S0)
+    return np.clip(hi - lo, 0.0, None) / (b - a)
+
+
+def band_rest_curvature(mesh, pattern, nodes: np.ndarray, S0: float, fold: float):
+    """Rest second fundamental form of every stencil in the crease-band model, at full fold.
+
+    A crease of width 2 S0 folded by ``fold`` (= pi - Psi0, radians) bent uniformly has the
+    rest curvature fold / (2 S0) across it (the paper's FEM: a band that its thermal gradient
+    curves): II0_uu = +-fold / (2 S0) in the central crease's band |x| < S0, II0_vv in the
+    transverse creases' |y - i w| < S0, signed as the hinge's rest angle (valley positive,
+    ``sim.assembly``; a valley bends towards the normal X_u x X_v, II > 0).  Each stencil
+    takes the band's share of its dual cell [x - h_W / 2, x + h_E / 2] (and likewise in y),
+    so that the fold summed across the band, sum II0 h, is exactly ``fold`` on any grid.
+
+    Parameters
+    ----------
+    mesh : Mesh (grid)
+    pattern : accordion.pattern.Pattern
+    nodes : (k, 9) int ndarray, from :func:`plate_stencils`
+    S0 : float, mm
+    fold : float, radians
+
+    Returns
+    -------
+    rest_central, rest_transverse : (k, 3) float ndarray, 1/mm
+        (II_uu, II_vv, II_uv) of the two crease families, to be scaled by their folding
+        progress.
+    kind : (k,) int ndarray
+        0 face, 1 central band, 2 transverse band (the larger share; energies by kind).
+    """
+    X = mesh.vertices
+    xc, yc = X[nodes[:, C], 0], X[nodes[:, C], 1]
+    xa = 0.5 * (X[nodes[:, W_], 0] + xc)
+    xb = 0.5 * (X[nodes[:, E_], 0] + xc)
+    ya = 0.5 * (X[nodes[:, S_], 1] + yc)
+    yb = 0.5 * (X[nodes[:, N_], 1] + yc)
+    kappa = fold / (2.0 * S0)
+    k = len(nodes)
+    rc, rt = np.zeros((k, 3)), np.zeros((k, 3))
+    fc = band_fraction(xa, xb, 0.0, S0)
+    rc[:, 0] = -kappa * fc  # the central crease is a mountain
+    i = np.clip(np.rint(yc / pattern.w), 1, pattern.N).astype(int)
+    ft = band_fraction(ya, yb, i * pattern.w, S0)
+    left = np.clip(-xa, 0.0, None).clip(max=xb - xa) / (xb - xa)
+    sign = np.array([[1.0 if pattern.transverse_assignment(j, side) == "V" else -1.0 for side in ("left", "right")]
+                     for j in range(1, pattern.N + 1)])
+    rt[:, 1] = kappa * ft * (left * sign[i - 1, 0] + (1.0 - left) * sign[i - 1, 1])
+    kind = np.where((fc > 0) | (ft > 0), np.where(fc >= ft, 1, 2), 0)
+    return rc, rt, kind
+
+
 def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.ndarray, B: float,
-                 nu: float, order: int = 2):
+                 nu: float, order: int = 2, rest: np.ndarray | None = None):
     """Plate bending energy per stencil and its derivatives.
 
     Parameters
@@ -96,6 +167,8 @@ def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.nd
     B : float, N mm
     nu : float
     order : {0, 1, 2}
+    rest : (k, 3) float ndarray, 1/mm, optional
+        Rest (II_uu, II_vv, II_uv) of each stencil (zero: a flat sheet).
 
     Returns
     -------
@@ -106,5 +179,6 @@ def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.nd
     e, g, H = call_sized(plate_kernel, len(nodes), PARALLEL_MIN[int(order)],
                          np.ascontiguousarray(x, float), np.ascontiguousarray(nodes, np.int64),
                          np.ascontiguousarray(coef, float), np.ascontiguousarray(area, float),
+                         np.zeros((len(nodes), 3)) if rest is None else np.ascontiguousarray(rest, float),
                          float(B), float(nu), int(order))
     return e, (g if order >= 1 else None), (H if order >= 2 else None)

@@ -135,21 +135,25 @@ class SimResult:
 
 def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None = None,
                half: bool | None = None, k: float | None = None, holes: bool = False,
-               crease_strain: float = 0.0, sizes: tuple[float, float] | None = None) -> Model:
+               crease_strain: float = 0.0, sizes: tuple[float, float] | None = None,
+               crease_band: bool = False) -> Model:
     """Mesh and model of a pattern (``sizes``: explicit (h_min, h_max), mm, see
-    :func:`sim.mesh.accordion_mesh`).
+    :func:`sim.mesh.accordion_mesh`; ``crease_band``: the crease-band model, always the full
+    model on a band-aligned mesh, see :func:`sim.assembly.build_model`).
 
     ``half=None``: the half model for odd N on shell meshes, the full model on the coarse
     mesh (measured: N=13 l=60 w=14.3 coarse, the half model left creases 4-5 unfolded, mean
     (Psi_edge - Psi0)^2 = 1489 deg^2 and 24x the full model's energy; on medium meshes half and
     full agree, tests/sim/test_simulate.py).
     """
+    if crease_band:
+        half = False
     if half is None:
         half = pattern.symmetric_half and (resolution != "coarse" or h_mm is not None or sizes is not None)
-    mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes, sizes=sizes)
+    mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes, sizes=sizes, band=crease_band)
     fixed = rigid_constraints(mesh, pattern.l)
     return build_model(mesh, E=pattern.E, nu=pattern.nu, t=pattern.t, psi0=pattern.psi0, S0=pattern.S0,
-                       k=k, fixed=fixed, crease_strain=crease_strain)
+                       k=k, fixed=fixed, crease_strain=crease_strain, crease_band=crease_band)
 
 
 def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None = None,
@@ -159,7 +163,7 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
              model: Model | None = None, holes: bool = False, mirror_check: bool = True,
              crease_strain: float = 0.0, sizes: tuple[float, float] | None = None,
              start: SimResult | None = None, linear_solver: str = "auto",
-             checkpoint: Checkpoint | None = None) -> SimResult:
+             checkpoint: Checkpoint | None = None, crease_band: bool = False) -> SimResult:
     """Fold ``pattern`` from flat to its rest angles and return the equilibrium.
 
     Parameters
@@ -215,6 +219,12 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
         than QDLDL at 4k DOFs, 5.4x at 24k and 6.6x at 34k
         (benchmarks/results/sim_linear_solvers.md).  Which one ran is
         ``SimResult.linear_solver``.
+    crease_band : bool
+        The crease-band model (the paper's FEM): every crease a band of the plate 2 S0 wide
+        with the rest curvature (pi - Psi0) / (2 S0) instead of a line hinge
+        (:func:`sim.assembly.build_model`); always the full model (``half`` and
+        ``mirror_check`` are ignored), ``k`` must be None; needs a shell mesh whose elements at
+        the creases resolve the band (``holes`` sizes them to <= r/3 = 0.47 S0).
     checkpoint : sim.checkpoint.Checkpoint, optional
         Save the run after every stage it finishes and, when a checkpoint of a run with the
         same arguments (everything but ``timeout``) is there, resume from it: the stages it
@@ -235,7 +245,9 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             raise ValueError("start must be a converged, fully folded SimResult")
         if not start.model.is_half:
             half = False
-    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, sizes)
+    if crease_band:
+        half, mirror_check = False, False
+    model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, sizes, crease_band)
     mesh = model.mesh
     linear_solver = resolve_linear_solver(linear_solver, model.n_dofs)
     new_solver = LINEAR_SOLVERS[linear_solver]
@@ -277,12 +289,12 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     again_kw = dict(h_mm=h_mm, half=half, k=k, n_steps=n_steps, max_iter=max_iter, imperfection=imperfection,
                     seed=seed, check_stability=check_stability, max_dofs_stability=max_dofs_stability,
                     holes=holes, mirror_check=mirror_check, crease_strain=crease_strain, sizes=sizes,
-                    linear_solver=linear_solver)
+                    linear_solver=linear_solver, crease_band=crease_band)
     if checkpoint is not None and not hand_made:
         ck_key = run_key(code_fingerprint(), pattern, resolution, h_mm, half, k, n_steps, max_iter, imperfection,
                          seed, check_stability, max_dofs_stability, holes, mirror_check, crease_strain, sizes,
                          linear_solver, None if start is None else start.x,
-                         None if start is None else start.mesh.vertices)
+                         None if start is None else start.mesh.vertices, *(("crease_band",) if crease_band else ()))
         ck_name = f"checkpoint-{ck_key[:24]}.npz"
         snap = unpack(checkpoint.load(ck_name), ck_key)
         try:

@@ -63,3 +63,20 @@ def solve(model, x0, s=1.0, force=None, stages=(1.0,), gtol=1e-7, max_iter=200):
 
 def model_of(mesh, fixed, psi0=np.pi / 2, k=None):
     return build_model(mesh, E=E, nu=NU, t=T, psi0=psi0, k=k, fixed=fixed)
+
+
+def check_derivatives(model, x, s_central, s_transverse, rng, eps=1e-6):
+    """Central differences along a random direction (fixed DOFs held): the directional
+    derivative of the energy against the gradient (rel 1e-6) and of the gradient against the
+    Hessian (1e-6 of its largest entry)."""
+    import pytest
+
+    v = rng.normal(size=x.shape)
+    v.ravel()[model.fixed] = 0
+    ev = evaluate(model, x, s_central, s_transverse)
+    ep = evaluate(model, x + eps * v, s_central, s_transverse)
+    em = evaluate(model, x - eps * v, s_central, s_transverse)
+    assert (ep.energy - em.energy) / (2 * eps) == pytest.approx(ev.grad @ v.ravel(), rel=1e-6)
+    Hv = ev.hess @ v.ravel()
+    np.testing.assert_allclose((ep.grad - em.grad) / (2 * eps), Hv, atol=1e-6 * np.abs(Hv).max())
+    return ev

@@ -9,6 +9,8 @@ from accordion.pattern import Pattern
 from sim.assembly import build_model, evaluate
 from sim.mesh import accordion_mesh
 
+from ._strips import check_derivatives
+
 
 @pytest.mark.parametrize("resolution", ["coarse", "medium"])
 @pytest.mark.parametrize("half", [False, True])
@@ -71,11 +73,4 @@ def test_holes_at_vertices():
     model = build_model(mesh, E=p.E, nu=p.nu, t=p.t, fixed=fixed)
     rng = np.random.default_rng(5)
     x = mesh.vertices + rng.normal(scale=0.05, size=mesh.vertices.shape)
-    v = rng.normal(size=x.shape)
-    v.ravel()[model.fixed] = 0
-    eps = 1e-6
-    ev = evaluate(model, x, 0.5, 0.5)
-    ep, em = evaluate(model, x + eps * v, 0.5, 0.5), evaluate(model, x - eps * v, 0.5, 0.5)
-    assert (ep.energy - em.energy) / (2 * eps) == pytest.approx(ev.grad @ v.ravel(), rel=1e-6)
-    Hv = ev.hess @ v.ravel()
-    np.testing.assert_allclose((ep.grad - em.grad) / (2 * eps), Hv, atol=1e-6 * np.abs(Hv).max())
+    check_derivatives(model, x, 0.5, 0.5, rng)

@@ -648,3 +648,31 @@ def test_seeds_of_a_flat_sheet_report_no_radius_and_no_spread(capsys):
     assert d["R_mm"] is None and [s["R_mm"] for s in d["paths"]["seeds"]] == [None, None]
     assert d["paths"]["R_spread"] is None and d["paths"]["R_mm_range"] is None
     assert not any("depends on the folding path" in w for w in d["warnings"])
+
+
+@pytest.mark.parametrize("extra, message", [
+    ([], "--crease-band needs --holes"),
+    (["--holes", "--model", "half"], "folds the full model"),
+    (["--holes", "--k-N", "0.01"], "--k-N cannot be given"),
+    (["--holes", "--resolution", "coarse"], "needs a shell mesh"),
+])
+def test_crease_band_refusals_exit_2(capsys, extra, message):
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--crease-band", "--json", "--quiet"]
+    assert main(argv + extra) == 2
+    captured = capsys.readouterr()
+    assert captured.err.startswith("error: ") and message in captured.err
+    assert json.loads(captured.out) == {"error": captured.err.strip()[len("error: "):], "exit_code": 2}
+
+
+def test_crease_band_folds_the_full_model_and_says_so(capsys):
+    """--crease-band --holes at medium: the full band-aligned mesh from flat, R finite, the
+    model named in params; its psi_edge reads the band's opening angle at the free edges."""
+    argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--crease-band", "--holes",
+            "--resolution", "medium", "--json", "--quiet"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["converged"] and np.isfinite(d["R_mm"]) and d["R_mm"] > 0
+    assert d["params"]["crease_model"] == "band" and d["params"]["holes"] is True
+    assert d["energy"]["crease_central"] > 0 and d["energy"]["crease_transverse"] > 0
+    psi = np.array(list(d["psi_edge_deg"].values()), float)
+    assert psi.shape == (3, 2) and np.all((psi > 60) & (psi < 180))
