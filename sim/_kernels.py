@@ -65,8 +65,13 @@ def _combine(x, nodes, C, out):
 
 
 @nb.njit(cache=True, parallel=True)
-def plate_kernel(x, nodes, coef, area, rest, B, nu, order):
+def plate_kernel(x, nodes, coef, area, rest, ysign, yoff, B, nu, order):
     """Energy (k,), gradient (k, 27) and Hessian (k, 27, 27) of every stencil.
+
+    ``ysign``, ``yoff`` (k, 9): each stencil node enters as (x, ysign y + yoff, z), the
+    mirror image about y = yoff / 2 where ysign = -1 (a half model's stencils on its mirror
+    plane, ``sim.plate.mirror_stencils``; 1 and 0 elsewhere); the gradient and Hessian rows
+    of its y are multiplied by ysign.
 
     ``rest`` (k, 3): the rest second fundamental form (II_uu, II_vv, II_uv) of each stencil,
     1/mm (zero for a flat sheet; the crease bands of ``sim.plate.band_rest_curvature``): the
@@ -80,6 +85,11 @@ def plate_kernel(x, nodes, coef, area, rest, B, nu, order):
     for s in nb.prange(k):
         z = np.zeros((5, 3))
         _combine(x, nodes[s], coef[s], z)
+        for j in range(9):
+            if ysign[s, j] != 1.0 or yoff[s, j] != 0.0:  # mirrored: undo the plain y, add the image's
+                yj = x[nodes[s, j], 1]
+                for p in range(5):
+                    z[p, 1] += coef[s, p, j] * ((ysign[s, j] - 1.0) * yj + yoff[s, j])
         xu = z[0]
         xv = z[1]
         m = np.empty(3)
@@ -126,6 +136,7 @@ def plate_kernel(x, nodes, coef, area, rest, B, nu, order):
                 if c != 0.0:
                     for d in range(3):
                         gx[3 * j + d] += c * gz[3 * p + d]
+            gx[3 * j + 1] *= ysign[s, j]
         grad[s] = gx
         if order == 1:
             continue
@@ -203,6 +214,11 @@ def plate_kernel(x, nodes, coef, area, rest, B, nu, order):
                     for d in range(3):
                         for col in range(27):
                             Hx[3 * j + d, col] += c * T[3 * p + d, col]
+        for j in range(9):
+            if ysign[s, j] != 1.0:
+                for col in range(27):
+                    Hx[3 * j + 1, col] *= ysign[s, j]
+                    Hx[col, 3 * j + 1] *= ysign[s, j]
         hess[s] = Hx
     return energy, grad, hess
 

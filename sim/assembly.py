@@ -35,7 +35,7 @@ from .crease_bars import bar_energy
 from .hinge import fold_angle_derivatives, hinge_energy
 from .membrane import membrane_energy, rest_shape
 from .mesh import BENDING, CENTRAL, TRANSVERSE, Mesh
-from .plate import band_rest_curvature, boundary_vertices, plate_energy, plate_stencils
+from .plate import band_rest_curvature, boundary_vertices, mirror_stencils, plate_energy, plate_stencils
 
 __all__ = ["Model", "Evaluation", "build_model", "evaluate", "hinge_angles"]
 
@@ -87,6 +87,9 @@ class Model:
         Band model: the transverse family's share of each hinge's rest angle (the central
         family's is ``phi_c_hinge``); None for line hinges, whose rest angle is all one
         family's (that of their kind).
+    plate_mirrored : (k, 9) bool ndarray or None
+        Band model on a half model: the plate stencil nodes that enter as their mirror image
+        (the mirror plane's stencils, :func:`sim.plate.mirror_stencils`); None otherwise.
     """
 
     mesh: Mesh
@@ -111,6 +114,7 @@ class Model:
     crease_strain: float = 0.0
     band: tuple | None = None
     phi_t_hinge: np.ndarray | None = None
+    plate_mirrored: np.ndarray | None = None
     #: index arrays :func:`evaluate` needs at every call (:func:`_evaluation_index`)
     _index: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -164,16 +168,15 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
         hinge of stiffness k: the plate stencils span the crease lines and carry the rest
         curvature (:func:`sim.plate.band_rest_curvature`); the line hinges keep only the
         free-boundary dihedral hinges (rest angle: the band's fold between the two
-        triangles' centroids).  Needs a grid mesh, a full model and no ``k`` (the band's
-        stiffness is B over its width, k = B / (2 S0) when it bends uniformly).
+        triangles' centroids).  Needs a grid mesh and no ``k`` (the band's stiffness is B
+        over its width, k = B / (2 S0) when it bends uniformly); on a half model the mirror
+        plane's vertices get stencils with mirrored north nodes (:func:`sim.plate.mirror_stencils`).
     """
     B = E * t**3 / (12.0 * (1.0 - nu**2))
     S0 = 3.0 * t if S0 is None else S0
     if crease_band:
         if mesh.cells != "diagonal" or mesh.pattern is None:
             raise ValueError("the crease-band model needs a grid (shell) mesh of a pattern, not coarse")
-        if mesh.mirror_y is not None:
-            raise ValueError("the crease-band model needs the full model (no mirror plane)")
         if k is not None:
             raise ValueError("the crease-band model takes its stiffness from B and S0: k cannot be set")
     if k is None:
@@ -192,17 +195,27 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     fold = np.pi - psi0
     phi_c = -mesh.hinge_sign[creases] * fold
     phi_cg = -mesh.ghost_sign * fold
-    phi_t = band = None
+    phi_t = band = mirrored = None
     if crease_band:
-        free = boundary_vertices(mesh)
-        on_free = free[h[:, :2]].any(axis=1)
-        K = np.where(on_free, B * elen**2 / A12, 0.0)
-        phi_c, phi_t = _band_hinge_rest(mesh, h, S0, fold)
+        free = boundary_vertices(mesh, free_only=True)
+        K = np.where(free[h[:, :2]].any(axis=1), B * elen**2 / A12, 0.0)
+        phi_c, phi_t = _band_hinge_rest(mesh.pattern, X[h], S0, fold)
+        g = mesh.ghosts
+        if len(g):  # half of a free-boundary hinge where a mirror edge touches the free edge
+            P = np.stack([X[g[:, 0]], X[g[:, 1]], X[g[:, 2]], X[g[:, 2]] @ _MIRROR + [0.0, 2 * mesh.mirror_y, 0.0]], 1)
+            A1 = 0.5 * np.linalg.norm(np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]), axis=1)
+            Kg = np.where(free[g[:, :2]].any(axis=1), 0.5 * B * gl**2 / (2 * A1), 0.0)
+            pc, pt = _band_hinge_rest(mesh.pattern, P, S0, fold)
+            phi_cg = pt + pc  # mirror edges lie on a transverse crease: its progress scales them
     fixed = np.asarray(fixed, int)
     if mesh.cells == "diagonal":
         plate = plate_stencils(mesh, across_creases=crease_band)
         if crease_band:
-            band = band_rest_curvature(mesh, mesh.pattern, plate[0], S0, fold)
+            if mesh.mirror_y is not None:
+                mn, mc, ma, mm = mirror_stencils(mesh)
+                mirrored = np.vstack([np.zeros(plate[0].shape, bool), mm])
+                plate = (np.vstack([plate[0], mn]), np.concatenate([plate[1], mc]), np.concatenate([plate[2], ma]))
+            band = band_rest_curvature(mesh, mesh.pattern, plate[0], S0, fold, mirrored)
         Kb = sp.csr_matrix((3 * mesh.n_vertices, 3 * mesh.n_vertices))
     else:
         plate = None
@@ -216,7 +229,7 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     index = _evaluation_index(mesh, creases, plate, bars)
     return Model(mesh, E, nu, t, B, float(k), G, area, creases, K, Kg, phi_c.astype(float),
                  phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern, bars, float(crease_strain), band=band,
-                 phi_t_hinge=phi_t, _index=index)
+                 phi_t_hinge=phi_t, plate_mirrored=mirrored, _index=index)
 
 
 def _band_profile(u: np.ndarray, centre, S0: float, fold) -> tuple[np.ndarray, np.ndarray]:
@@ -238,16 +251,16 @@ def _band_profile(u: np.ndarray, centre, S0: float, fold) -> tuple[np.ndarray, n
     return U_in + rest * np.cos(th), Z_in + rest * np.sin(th)
 
 
-def _band_hinge_rest(mesh: Mesh, h: np.ndarray, S0: float, fold: float) -> tuple[np.ndarray, np.ndarray]:
+def _band_hinge_rest(p, P: np.ndarray, S0: float, fold: float) -> tuple[np.ndarray, np.ndarray]:
     """Rest angles (radians, valley positive) of hinges in the crease-band model, by family:
     the fold angle of each hinge where the nearest band of that family, taken alone, has its
     stress-free shape (:func:`_band_profile`; the central band in x, the hinge's transverse
     band in y with its side's mountain or valley), so that a single band's developable fold
-    costs these hinges nothing on any grid.  Zero for a hinge outside the bands."""
+    costs these hinges nothing on any grid.  Zero for a hinge outside the bands.  ``p`` the
+    pattern, ``P`` (c, 4, 3) the rest positions of each hinge's [v0, v1, v2, v3], mm."""
     from .hinge import fold_angle
 
-    p = mesh.pattern
-    P = mesh.vertices[h]  # (c, 4, 3)
+    P = np.asarray(P, float)
     xm = P[:, :2, 0].mean(axis=1)
     ym = P[:, :2, 1].mean(axis=1)
     i = np.clip(np.rint(ym / p.w), 1, p.N).astype(int)
@@ -255,7 +268,7 @@ def _band_hinge_rest(mesh: Mesh, h: np.ndarray, S0: float, fold: float) -> tuple
                      for j in range(1, p.N + 1)])
     st = np.where(xm < 0, sign[i - 1, 0], sign[i - 1, 1])
     out = []
-    for axis, centre, f in ((0, 0.0, -fold * np.ones(len(h))), (1, (i * p.w)[:, None], (st * fold)[:, None])):
+    for axis, centre, f in ((0, 0.0, -fold * np.ones(len(P))), (1, (i * p.w)[:, None], (st * fold)[:, None])):
         Q = P.copy()
         U, Z = _band_profile(P[:, :, axis], centre, S0, f if axis == 1 else f[:, None])
         Q[:, :, axis], Q[:, :, 2] = U + (centre if axis == 1 else 0.0), Z
@@ -309,7 +322,7 @@ def _boundary_face_hinges(mesh: Mesh, free_creases: bool = False) -> np.ndarray:
     is free too (no crease hinge holds it).
     """
     if free_creases:
-        free = boundary_vertices(mesh)
+        free = boundary_vertices(mesh, free_only=True)
         face = np.flatnonzero(mesh.hinge_kind == BENDING)
         return face[free[mesh.hinges[face][:, :2]].any(axis=1)]
     free = ~mesh.inside.copy()
@@ -430,7 +443,8 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
     Kx = model.K_bend @ xf if model.K_bend.nnz else None
     if model.plate is not None:
         band_rest = None if model.band is None else s_central * model.band[0] + s_transverse * model.band[1]
-        ep, gp, Hp = plate_energy(x, *model.plate, model.B, model.nu, order, band_rest)
+        ep, gp, Hp = plate_energy(x, *model.plate, model.B, model.nu, order, band_rest, model.plate_mirrored,
+                                  mesh.mirror_y or 0.0)
     else:
         ep, gp, Hp = np.zeros(0), np.zeros((0, 27)), np.zeros((0, 27, 27))
     if model.bars is not None:

@@ -81,8 +81,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--crease-band", action="store_true",
                    help="model every crease as the paper's FEM does: a band of the sheet 2 S0 wide whose rest "
                    "curvature (pi - Psi0) / (2 S0) folds it, instead of a line hinge of stiffness B / (2 S0); "
-                   "needs --holes (whose mesh resolves the bands) and the full model (--model auto or full), "
-                   "not --k-N. Folds from flat.")
+                   "needs --holes (whose mesh resolves the bands), not --k-N. Folds from flat.")
     p.add_argument("--thermal-creases", action="store_true",
                    help="fold the creases as the paper's FEM does, by heating one side: their mid-surface "
                    "also stretches along the crease, by (pi - Psi0) t / (2 A S0) with A = 2.8 (+ mountain, "
@@ -419,9 +418,6 @@ def _handler(args, out) -> dict:
         if not args.holes:
             raise InputError("--crease-band needs --holes: the bands cross at the vertices, where the paper's "
                              "model has its holes, and the holes' mesh is the one whose elements resolve the bands")
-        if args.model == "half":
-            raise InputError("--crease-band folds the full model (the half model's mirror crease would need "
-                             "mirrored plate stencils): use --model auto or full")
         if args.k_N is not None:
             raise InputError("--crease-band takes the creases' stiffness from B and S0 (the band's width): "
                              "--k-N cannot be given with it")

@@ -166,17 +166,26 @@ def _band_psi_edge(result) -> dict[int, list]:
     n = np.cross(x[f[:, 1]] - x[f[:, 0]], x[f[:, 2]] - x[f[:, 0]])
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     out: dict[int, list] = {}
+    m = mesh.mirror_y
     for side, edge in ((0, -p.l), (1, p.l)):
         col = np.isclose(X[f, 0], edge, atol=1e-9 * p.l).any(axis=1)
         for i in range(1, p.N + 1):
             below = np.flatnonzero(col & (hi_y <= i * p.w - S0 + 1e-9))
             above = np.flatnonzero(col & (lo_y >= i * p.w + S0 - 1e-9))
-            if not len(below) or not len(above):
+            if not len(below):
                 continue
             nb = n[below[np.argmin(np.abs(cy[below] - (i * p.w - 2 * S0)))]]
-            na = n[above[np.argmin(np.abs(cy[above] - (i * p.w + 2 * S0)))]]
+            if m is not None and abs(i * p.w - m) < 1e-9 * p.w:
+                na = nb * [1.0, -1.0, 1.0]  # the mirror crease: the image of the triangle below
+            elif len(above):
+                na = n[above[np.argmin(np.abs(cy[above] - (i * p.w + 2 * S0)))]]
+            else:
+                continue
             c = nb @ na / (np.linalg.norm(nb) * np.linalg.norm(na))
             out.setdefault(i, [math.nan, math.nan])[side] = math.degrees(math.pi - math.acos(np.clip(c, -1, 1)))
+    if m is not None:  # crease i mirrors crease N + 1 - i, sides unchanged
+        for i in list(out):
+            out.setdefault(p.N + 1 - i, list(out[i]))
     return out
 
 

@@ -45,12 +45,17 @@ __all__ = ["plate_stencils", "plate_energy", "boundary_vertices", "band_fraction
 C, E_, W_, N_, S_, NE, NW, SE, SW = range(9)
 
 
-def boundary_vertices(mesh) -> np.ndarray:
-    """(n,) bool: the vertex is an end of a boundary edge (free edge, hole rim, mirror plane)."""
+def boundary_vertices(mesh, free_only: bool = False) -> np.ndarray:
+    """(n,) bool: the vertex is an end of a boundary edge (free edge, hole rim, mirror plane;
+    ``free_only``: not counting the mirror plane's edges)."""
     f = mesh.faces
     e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
     uniq, count = np.unique(e[:, 0].astype(np.int64) * mesh.n_vertices + e[:, 1], return_counts=True)
     b = uniq[count == 1]
+    if free_only and mesh.mirror_y is not None:
+        y = mesh.vertices[:, 1]
+        on = np.abs(y - mesh.mirror_y) < 1e-9
+        b = b[~(on[b // mesh.n_vertices] & on[b % mesh.n_vertices])]
     out = np.zeros(mesh.n_vertices, bool)
     out[b // mesh.n_vertices] = True
     out[b % mesh.n_vertices] = True
@@ -85,7 +90,12 @@ def plate_stencils(mesh, across_creases: bool = False) -> tuple[np.ndarray, np.n
     nodes = np.column_stack([c, c + 1, c - 1, c + nx, c - nx, c + nx + 1, c + nx - 1, c - nx + 1, c - nx - 1])
     hE, hW = xs[ii + 1] - xs[ii], xs[ii] - xs[ii - 1]
     hN, hS = ys[jj + 1] - ys[jj], ys[jj] - ys[jj - 1]
-    k = len(c)
+    return nodes, _coefficients(hE, hW, hN, hS), 0.25 * (hE + hW) * (hN + hS)
+
+
+def _coefficients(hE, hW, hN, hS) -> np.ndarray:
+    """(k, 5, 9): X_u, X_v, X_uu, X_vv, X_uv of a stencil from its nodes, for the spacings."""
+    k = len(hE)
     coef = np.zeros((k, 5, 9))
     coef[:, 0, E_], coef[:, 0, W_] = 1 / (hE + hW), -1 / (hE + hW)
     coef[:, 1, N_], coef[:, 1, S_] = 1 / (hN + hS), -1 / (hN + hS)
@@ -98,7 +108,7 @@ def plate_stencils(mesh, across_creases: bool = False) -> tuple[np.ndarray, np.n
     d = 1 / ((hE + hW) * (hN + hS))
     coef[:, 4, NE], coef[:, 4, SW] = d, d
     coef[:, 4, NW], coef[:, 4, SE] = -d, -d
-    return nodes, coef, 0.25 * (hE + hW) * (hN + hS)
+    return coef
 
 
 def band_fraction(a: np.ndarray, b: np.ndarray, centre: float | np.ndarray, S0: float) -> np.ndarray:
@@ -108,7 +118,8 @@ def band_fraction(a: np.ndarray, b: np.ndarray, centre: float | np.ndarray, S0: 
     return np.clip(hi - lo, 0.0, None) / (b - a)
 
 
-def band_rest_curvature(mesh, pattern, nodes: np.ndarray, S0: float, fold: float):
+def band_rest_curvature(mesh, pattern, nodes: np.ndarray, S0: float, fold: float,
+                        mirrored: np.ndarray | None = None):
     """Rest second fundamental form of every stencil in the crease-band model, at full fold.
 
     A crease of width 2 S0 folded by ``fold`` (= pi - Psi0, radians) bent uniformly has the
@@ -123,9 +134,11 @@ def band_rest_curvature(mesh, pattern, nodes: np.ndarray, S0: float, fold: float
     ----------
     mesh : Mesh (grid)
     pattern : accordion.pattern.Pattern
-    nodes : (k, 9) int ndarray, from :func:`plate_stencils`
+    nodes : (k, 9) int ndarray, from :func:`plate_stencils` (and :func:`mirror_stencils`)
     S0 : float, mm
     fold : float, radians
+    mirrored : (k, 9) bool ndarray, optional
+        The mirror stencils' image nodes (their north half-cell is the mirror of the south).
 
     Returns
     -------
@@ -141,6 +154,8 @@ def band_rest_curvature(mesh, pattern, nodes: np.ndarray, S0: float, fold: float
     xb = 0.5 * (X[nodes[:, E_], 0] + xc)
     ya = 0.5 * (X[nodes[:, S_], 1] + yc)
     yb = 0.5 * (X[nodes[:, N_], 1] + yc)
+    if mirrored is not None:
+        yb = np.where(mirrored[:, N_], 2 * yc - ya, yb)
     kappa = fold / (2.0 * S0)
     k = len(nodes)
     rc, rt = np.zeros((k, 3)), np.zeros((k, 3))
@@ -156,8 +171,38 @@ def band_rest_curvature(mesh, pattern, nodes: np.ndarray, S0: float, fold: float
     return rc, rt, kind
 
 
+def mirror_stencils(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Stencils of a half model's vertices on its mirror plane y = m (the crease-band model,
+    whose middle transverse crease is a band across the mirror plane): the north nodes are
+    the mirror images of the south ones, (x, 2 m - y, z), and each stencil carries half of its
+    dual cell's area (the half model holds half of the mirror line's energy, as its mirror
+    hinges hold half of theirs).  Free-edge vertices and those next to a hole get none.
+
+    Returns
+    -------
+    nodes, coef, area : as :func:`plate_stencils` (N, NE, NW name the S, SE, SW nodes)
+    mirrored : (k, 9) bool ndarray, the nodes that enter as their mirror image
+    """
+    if mesh.mirror_y is None:
+        raise ValueError("mirror stencils need a half model")
+    xs = mesh.xs
+    nx, ny = len(xs), len(mesh.ys)
+    ii = np.arange(1, nx - 1)
+    c = (ny - 1) * nx + ii
+    nodes = np.column_stack([c, c + 1, c - 1, c - nx, c - nx, c - nx + 1, c - nx - 1, c - nx + 1, c - nx - 1])
+    keep = mesh.in_faces[nodes].all(axis=1)
+    ii, nodes = ii[keep], nodes[keep]
+    hE, hW = xs[ii + 1] - xs[ii], xs[ii] - xs[ii - 1]
+    hS = np.full(len(ii), mesh.ys[-1] - mesh.ys[-2])
+    coef = _coefficients(hE, hW, hS, hS)
+    mirrored = np.zeros(nodes.shape, bool)
+    mirrored[:, [N_, NE, NW]] = True
+    return nodes, coef, 0.5 * 0.25 * (hE + hW) * (2 * hS), mirrored
+
+
 def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.ndarray, B: float,
-                 nu: float, order: int = 2, rest: np.ndarray | None = None):
+                 nu: float, order: int = 2, rest: np.ndarray | None = None, mirrored: np.ndarray | None = None,
+                 mirror_y: float = 0.0):
     """Plate bending energy per stencil and its derivatives.
 
     Parameters
@@ -169,6 +214,8 @@ def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.nd
     order : {0, 1, 2}
     rest : (k, 3) float ndarray, 1/mm, optional
         Rest (II_uu, II_vv, II_uv) of each stencil (zero: a flat sheet).
+    mirrored : (k, 9) bool ndarray, optional
+        Nodes that enter as their mirror image about y = ``mirror_y`` (:func:`mirror_stencils`).
 
     Returns
     -------
@@ -176,9 +223,12 @@ def plate_energy(x: np.ndarray, nodes: np.ndarray, coef: np.ndarray, area: np.nd
     grad : (k, 27) float ndarray, N, or None
     hess : (k, 27, 27) float ndarray, N/mm, or None
     """
-    e, g, H = call_sized(plate_kernel, len(nodes), PARALLEL_MIN[int(order)],
+    k = len(nodes)
+    ysign = np.ones((k, 9)) if mirrored is None else np.where(mirrored, -1.0, 1.0)
+    yoff = np.zeros((k, 9)) if mirrored is None else np.where(mirrored, 2.0 * mirror_y, 0.0)
+    e, g, H = call_sized(plate_kernel, k, PARALLEL_MIN[int(order)],
                          np.ascontiguousarray(x, float), np.ascontiguousarray(nodes, np.int64),
                          np.ascontiguousarray(coef, float), np.ascontiguousarray(area, float),
-                         np.zeros((len(nodes), 3)) if rest is None else np.ascontiguousarray(rest, float),
+                         np.zeros((k, 3)) if rest is None else np.ascontiguousarray(rest, float), ysign, yoff,
                          float(B), float(nu), int(order))
     return e, (g if order >= 1 else None), (H if order >= 2 else None)

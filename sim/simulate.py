@@ -138,16 +138,14 @@ def make_model(pattern: Pattern, resolution: str = "medium", h_mm: float | None 
                crease_strain: float = 0.0, sizes: tuple[float, float] | None = None,
                crease_band: bool = False) -> Model:
     """Mesh and model of a pattern (``sizes``: explicit (h_min, h_max), mm, see
-    :func:`sim.mesh.accordion_mesh`; ``crease_band``: the crease-band model, always the full
-    model on a band-aligned mesh, see :func:`sim.assembly.build_model`).
+    :func:`sim.mesh.accordion_mesh`; ``crease_band``: the crease-band model on a band-aligned
+    mesh, see :func:`sim.assembly.build_model`).
 
     ``half=None``: the half model for odd N on shell meshes, the full model on the coarse
     mesh (measured: N=13 l=60 w=14.3 coarse, the half model left creases 4-5 unfolded, mean
     (Psi_edge - Psi0)^2 = 1489 deg^2 and 24x the full model's energy; on medium meshes half and
     full agree, tests/sim/test_simulate.py).
     """
-    if crease_band:
-        half = False
     if half is None:
         half = pattern.symmetric_half and (resolution != "coarse" or h_mm is not None or sizes is not None)
     mesh = accordion_mesh(pattern, resolution, h_mm, half=half, holes=holes, sizes=sizes, band=crease_band)
@@ -222,9 +220,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
     crease_band : bool
         The crease-band model (the paper's FEM): every crease a band of the plate 2 S0 wide
         with the rest curvature (pi - Psi0) / (2 S0) instead of a line hinge
-        (:func:`sim.assembly.build_model`); always the full model (``half`` and
-        ``mirror_check`` are ignored), ``k`` must be None; needs a shell mesh whose elements at
-        the creases resolve the band (``holes`` sizes them to <= r/3 = 0.47 S0).
+        (:func:`sim.assembly.build_model`); ``k`` must be None; needs a shell mesh whose
+        elements at the creases resolve the band (``holes`` sizes them to <= r/3 = 0.47 S0).
     checkpoint : sim.checkpoint.Checkpoint, optional
         Save the run after every stage it finishes and, when a checkpoint of a run with the
         same arguments (everything but ``timeout``) is there, resume from it: the stages it
@@ -245,8 +242,6 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             raise ValueError("start must be a converged, fully folded SimResult")
         if not start.model.is_half:
             half = False
-    if crease_band:
-        half, mirror_check = False, False
     model = model or make_model(pattern, resolution, h_mm, half, k, holes, crease_strain, sizes, crease_band)
     mesh = model.mesh
     linear_solver = resolve_linear_solver(linear_solver, model.n_dofs)
@@ -301,7 +296,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
             if snap is not None:
                 xs, meta, arrays = snap
                 if meta["full"] and model.is_half:
-                    model = full = make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
+                    model = full = make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes,
+                                              crease_band)
                     mesh = model.mesh
                     solver = new_solver()
                     max_step = _max_step(mesh, pattern)
@@ -399,7 +395,8 @@ def simulate(pattern: Pattern, resolution: str = "medium", *, h_mm: float | None
                 symmetry["skipped"] = (f"the full model (~{2 * model.n_dofs} DOFs) is larger than "
                                        f"max_dofs_stability = {max_dofs_stability}")
             elif mirror_check and model.is_half and check_stability:
-                full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes)
+                full = full or make_model(pattern, resolution, h_mm, False, k, holes, model.crease_strain, sizes,
+                                          crease_band)
                 symmetry["checked_stages"] += 1
                 xf, info, r2, done, dt = _mirror_check(model, x, full, target, gtol, max_iter,
                                                        _max_step(full.mesh, pattern), deadline, new_solver)

@@ -652,7 +652,6 @@ def test_seeds_of_a_flat_sheet_report_no_radius_and_no_spread(capsys):
 
 @pytest.mark.parametrize("extra, message", [
     ([], "--crease-band needs --holes"),
-    (["--holes", "--model", "half"], "folds the full model"),
     (["--holes", "--k-N", "0.01"], "--k-N cannot be given"),
     (["--holes", "--resolution", "coarse"], "needs a shell mesh"),
 ])
@@ -664,9 +663,9 @@ def test_crease_band_refusals_exit_2(capsys, extra, message):
     assert json.loads(captured.out) == {"error": captured.err.strip()[len("error: "):], "exit_code": 2}
 
 
-def test_crease_band_folds_the_full_model_and_says_so(capsys):
-    """--crease-band --holes at medium: the full band-aligned mesh from flat, R finite, the
-    model named in params; its psi_edge reads the band's opening angle at the free edges."""
+def test_crease_band_folds_and_says_so(capsys):
+    """--crease-band --holes at medium: the band-aligned mesh from flat, R finite, the model
+    named in params; its psi_edge reads the band's opening angle at the free edges."""
     argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--crease-band", "--holes",
             "--resolution", "medium", "--json", "--quiet"]
     assert main(argv) == 0

@@ -103,10 +103,50 @@ def test_strip_with_one_band_folds_to_its_rest_angle(band, h_frac, left):
     assert x[np.abs(X[:, 0]) < 1e-12, 2].mean() > max(x[sel, 2].mean() for sel in wing)
 
 
+def test_fd_gradient_and_hessian_of_the_half_models_mirror_stencils():
+    p = Pattern(N=3, l=4.0, w=3.0, t=0.1)
+    mesh = accordion_mesh(p, h_mm=1.0, holes=True, half=True, band=True)
+    fixed = rigid_constraints(mesh, p.l)
+    model = build_model(mesh, E=p.E, nu=p.nu, t=p.t, psi0=p.psi0, fixed=fixed, crease_band=True)
+    assert model.plate_mirrored is not None and model.plate_mirrored.any()
+    rng = np.random.default_rng(11)
+    x = mesh.vertices + rng.normal(scale=0.05, size=mesh.vertices.shape)
+    x.ravel()[fixed] = mesh.vertices.ravel()[fixed]
+    check_derivatives(model, x, 0.7, 0.4, rng)
+
+
+def test_half_band_model_holds_half_of_the_full_models_energy_in_mirror_symmetric_states():
+    """A state of the full model that is mirror symmetric about the middle crease: the half
+    model's energy (mirror stencils at half area, mirror hinges at half stiffness) is half of
+    the full model's, for every kind, to rounding."""
+    p = Pattern(N=3, l=4.0, w=3.0, t=0.1)
+    full = accordion_mesh(p, h_mm=1.0, holes=True, band=True)
+    half = accordion_mesh(p, h_mm=1.0, holes=True, half=True, band=True)
+    mf = build_model(full, E=p.E, nu=p.nu, t=p.t, psi0=p.psi0, crease_band=True)
+    mh = build_model(half, E=p.E, nu=p.nu, t=p.t, psi0=p.psi0, crease_band=True)
+    m = half.mirror_y
+    rng = np.random.default_rng(2)
+    X = full.vertices
+    xf = X.copy()
+    lower = X[:, 1] <= m + 1e-9
+    bump = rng.normal(scale=0.05, size=X.shape)
+    xf[lower] += bump[lower]
+    xf[np.abs(X[:, 1] - m) < 1e-9, 1] = m  # on the plane: y stays
+    # the upper half is the mirror image of the lower one
+    key = {(round(a, 9), round(b, 9)): i for i, (a, b) in enumerate(X[:, :2])}
+    for i in np.flatnonzero(~lower):
+        j = key[(round(X[i, 0], 9), round(2 * m - X[i, 1], 9))]
+        xf[i] = xf[j] * [1, -1, 1] + [0, 2 * m, 0]
+    hkey = {(round(a, 9), round(b, 9)): i for i, (a, b) in enumerate(half.vertices[:, :2])}
+    xh = np.array([xf[key[(round(a, 9), round(b, 9))]] for a, b in half.vertices[:, :2]])
+    assert len(hkey) == len(xh)
+    ef, eh = evaluate(mf, xf, 0.8, 0.6, 0), evaluate(mh, xh, 0.8, 0.6, 0)
+    for kind in ef.by_kind:
+        assert eh.by_kind[kind] == pytest.approx(0.5 * ef.by_kind[kind], rel=1e-9, abs=1e-12), kind
+
+
 def test_band_model_refusals():
     p = Pattern(N=3, l=4.0, w=3.0, t=0.1)
-    with pytest.raises(ValueError, match="full model"):
-        build_model(accordion_mesh(p, h_mm=1.0, half=True), E=p.E, nu=p.nu, t=p.t, crease_band=True)
     with pytest.raises(ValueError, match="coarse"):
         build_model(accordion_mesh(p, "coarse"), E=p.E, nu=p.nu, t=p.t, crease_band=True)
     with pytest.raises(ValueError, match="k cannot"):
@@ -149,15 +189,18 @@ def test_band_mesh_aligns_every_dual_cell_with_the_bands():
     assert np.diff(ys_band).max() <= 1.0 / 3 + 1e-12
 
 
-def test_band_psi_edge_reads_the_folded_bands_opening_angle():
+@pytest.mark.parametrize("half", [False, True])
+def test_band_psi_edge_reads_the_folded_bands_opening_angle(half):
     """A state where each transverse band has its stress-free fold (the flat sheet mapped by
-    the band's profile in y, sim.assembly._band_profile): Psi_edge is Psi0 at both free edges."""
+    the band's profile in y, sim.assembly._band_profile): Psi_edge is Psi0 at both free edges,
+    in the full model and in the half model, whose only crease is its mirror crease."""
     from sim.assembly import _band_profile
     from sim.observables import psi_edge
     from sim.simulate import make_model
 
     p = Pattern(N=1, l=4.0, w=3.0, t=0.1, psi0=np.radians(120.0))
-    model = make_model(p, h_mm=1.0, holes=True, crease_band=True)
+    model = make_model(p, h_mm=1.0, holes=True, crease_band=True, half=half)
+    assert model.is_half == half
     X = model.mesh.vertices
     x = X.copy()
     for side, sel in (("left", X[:, 0] < 0), ("right", X[:, 0] >= 0)):
