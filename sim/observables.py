@@ -151,12 +151,15 @@ def _dev2(out: dict, pattern) -> dict:
     return {"psi_edge_deg": {str(i): out[i] for i in sorted(out)}, "psi_edge_dev2_deg2": dev2}
 
 
-def _band_psi_edge(result) -> dict[int, list]:
+def _band_psi_edge(result, at: float = 1.0) -> dict[int, list]:
     """Psi_edge of the crease-band model: the opening angle between the free edge's last
-    column's triangles at y = i w -+ 2 S0, half a band's width outside the band (the fold is
-    spread over the band, so no single mesh edge carries it, and the faces bend sharply right
-    at its edge: the triangles touching it gave (Psi_edge - Psi0)^2 = 24.1, 22.5, 11.7 deg^2 at
-    h_min = r/3, r/6, r/12 on N=3 l=12 w=10 t=0.3), degrees."""
+    column's triangles nearest to y = i w -+ ``at`` S0 outside the band (the fold is spread
+    over the band, so no single mesh edge carries it; ``at`` = 1: the triangles touching the
+    band, the band model's counterpart of the line hinge's last edge), degrees.
+
+    The faces bend sharply next to the free edge, so the number depends on where it is read:
+    N=3 l=12 w=10 t=0.3, h_min = r/3, r/6, r/12 (2026-12-14): mean (Psi_edge - Psi0)^2 = 24.1,
+    22.5, 11.7 deg^2 at the band (``at`` = 1), 102, 102, 134 at 2 S0, 463, 663, 699 at 4 S0."""
     mesh, p, x = result.mesh, result.pattern, result.x
     X = mesh.vertices
     f = mesh.faces
@@ -174,11 +177,11 @@ def _band_psi_edge(result) -> dict[int, list]:
             above = np.flatnonzero(col & (lo_y >= i * p.w + S0 - 1e-9))
             if not len(below):
                 continue
-            nb = n[below[np.argmin(np.abs(cy[below] - (i * p.w - 2 * S0)))]]
+            nb = n[below[np.argmin(np.abs(cy[below] - (i * p.w - at * S0)))]]
             if m is not None and abs(i * p.w - m) < 1e-9 * p.w:
                 na = nb * [1.0, -1.0, 1.0]  # the mirror crease: the image of the triangle below
             elif len(above):
-                na = n[above[np.argmin(np.abs(cy[above] - (i * p.w + 2 * S0)))]]
+                na = n[above[np.argmin(np.abs(cy[above] - (i * p.w + at * S0)))]]
             else:
                 continue
             c = nb @ na / (np.linalg.norm(nb) * np.linalg.norm(na))
