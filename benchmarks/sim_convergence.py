@@ -12,6 +12,12 @@ protocol from flat on the same meshes; writes ..._sequenced.csv.
 hole radius) and the faces' largest element refined, h_max = w / ``--h-max-div`` (the grading
 h = h_min + 0.3 d from the creases, capped at h_max), each mesh folded from flat; writes
 sim_convergence_faces_t<t>.csv.
+``--band``: the crease-band model (``simulate(crease_band=True)``, holes, its band-aligned
+mesh) on the grid h_min = r / ``--h-min-divs`` x h_max = w / ``--h-max-div``, each mesh
+folded from flat; writes sim_convergence_band_t<t>.csv (the line-hinge model's rows on the
+same sizes: sim_convergence_faces_t<t>.csv and sim_convergence_t<t>.csv).
+
+    .venv/bin/python benchmarks/sim_convergence.py --band --t-mm 0.3 --h-min-divs 3 6 12 --h-max-div 3 12 24
 """
 
 from __future__ import annotations
@@ -41,10 +47,15 @@ def main():
     ap.add_argument("--h-min-div", type=float, default=3.0, help="--faces: h_min = r / this")
     ap.add_argument("--h-max-div", type=float, nargs="+", default=[3.0, 6.0, 12.0, 24.0, 36.0],
                     help="--faces: h_max = w / each")
+    ap.add_argument("--band", action="store_true", help="the crease-band model on the grid below")
+    ap.add_argument("--h-min-divs", type=float, nargs="+", default=[3.0, 6.0, 12.0],
+                    help="--band: h_min = r / each")
     args = ap.parse_args()
     p = Pattern(N=3, l=12.0, w=10.0, t=args.t_mm)
     if args.faces:
         return _faces(p, args)
+    if args.band:
+        return _band(p, args)
     name = "sim_convergence.csv" if args.t_mm == 0.1 else f"sim_convergence_t{args.t_mm:g}.csv"
     runs = [(False, False), (True, False)]
     if args.sequenced:
@@ -85,6 +96,24 @@ def _faces(p, args):
         rows.append(row)
         print(row, flush=True)
         _write(OUT / f"sim_convergence_faces_t{p.t:g}.csv", rows)
+
+
+def _band(p, args):
+    OUT.mkdir(exist_ok=True)
+    rows = []
+    for div in args.h_max_div:
+        for cdiv in args.h_min_divs:
+            t0 = time.perf_counter()
+            res = simulate(p, half=True, holes=True, crease_band=True, sizes=(p.hole_radius / cdiv, p.w / div),
+                           mirror_check=False, timeout=1800)
+            row = {"t_mm": p.t, "h_min_div": cdiv, "h_max_div": div, "h_min_mm": res.mesh.h_min,
+                   "n_dofs": res.model.n_dofs, "converged": res.success,
+                   "R_mm": measure_R(res)[0].R if res.success else None, "energy_Nmm": res.energy["total"],
+                   "bending_Nmm": res.energy["bending"], "membrane_Nmm": res.energy["membrane"],
+                   "wall_s": time.perf_counter() - t0, "newton_iterations": res.newton_iterations}
+            rows.append(row)
+            print(row, flush=True)
+            _write(OUT / f"sim_convergence_band_t{p.t:g}.csv", rows)
 
 
 def _write(path, rows):
