@@ -24,6 +24,7 @@ vertex and carry half of their hinge energy.  Rigid motions are removed by fixin
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,6 +88,9 @@ class Model:
         Band model: the transverse family's share of each hinge's rest angle (the central
         family's is ``phi_c_hinge``); None for line hinges, whose rest angle is all one
         family's (that of their kind).
+    phi_t_ghost : (g,) float ndarray or None
+        Band model: the transverse family's share of each mirror hinge's rest angle (the
+        central family's is ``phi_c_ghost``); None for line hinges.
     plate_mirrored : (k, 9) bool ndarray or None
         Band model on a half model: the plate stencil nodes that enter as their mirror image
         (the mirror plane's stencils, :func:`sim.plate.mirror_stencils`); None otherwise.
@@ -114,6 +118,7 @@ class Model:
     crease_strain: float = 0.0
     band: tuple | None = None
     phi_t_hinge: np.ndarray | None = None
+    phi_t_ghost: np.ndarray | None = None
     plate_mirrored: np.ndarray | None = None
     #: index arrays :func:`evaluate` needs at every call (:func:`_evaluation_index`)
     _index: dict = field(default_factory=dict, compare=False, repr=False)
@@ -166,13 +171,19 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
         Model each crease as a band of the plate 2 S0 wide with the rest curvature (pi -
         Psi0) / (2 S0) across it (the paper's FEM, supplementary materials) instead of a line
         hinge of stiffness k: the plate stencils span the crease lines and carry the rest
-        curvature (:func:`sim.plate.band_rest_curvature`); the line hinges keep only the
-        free-boundary dihedral hinges (rest angle: the band's fold between the two
-        triangles' centroids).  Needs a grid mesh and no ``k`` (the band's stiffness is B
+        curvature (:func:`sim.plate.band_rest_curvature`); of the line hinges only those
+        touching the free boundary keep a stiffness, the dihedral one B |e|^2 / (A1 + A2) of
+        the face hinges there, with the rest angle the hinge has in the band's own
+        developable fold (:func:`_band_hinge_rest`).  Needs a grid mesh and no ``k`` (the band's stiffness is B
         over its width, k = B / (2 S0) when it bends uniformly); on a half model the mirror
         plane's vertices get stencils with mirrored north nodes (:func:`sim.plate.mirror_stencils`).
     """
     B = E * t**3 / (12.0 * (1.0 - nu**2))
+    if crease_band and mesh.pattern is not None:  # the band mesh is aligned with the pattern's S0
+        if S0 is not None and not math.isclose(S0, mesh.pattern.S0, rel_tol=1e-12):
+            raise ValueError(f"S0 = {S0:.6g} mm is not the pattern's {mesh.pattern.S0:.6g} mm, to which the "
+                             "band mesh is aligned")
+        S0 = mesh.pattern.S0
     S0 = 3.0 * t if S0 is None else S0
     if crease_band:
         if mesh.cells != "diagonal" or mesh.pattern is None:
@@ -195,18 +206,17 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     fold = np.pi - psi0
     phi_c = -mesh.hinge_sign[creases] * fold
     phi_cg = -mesh.ghost_sign * fold
-    phi_t = band = mirrored = None
+    phi_t = phi_tg = band = mirrored = None
     if crease_band:
         free = boundary_vertices(mesh, free_only=True)
-        K = np.where(free[h[:, :2]].any(axis=1), B * elen**2 / A12, 0.0)
+        K = np.where(free[h].any(axis=1), B * elen**2 / A12, 0.0)  # as _boundary_face_hinges
         phi_c, phi_t = _band_hinge_rest(mesh.pattern, X[h], S0, fold)
         g = mesh.ghosts
         if len(g):  # half of a free-boundary hinge where a mirror edge touches the free edge
             P = np.stack([X[g[:, 0]], X[g[:, 1]], X[g[:, 2]], X[g[:, 2]] @ _MIRROR + [0.0, 2 * mesh.mirror_y, 0.0]], 1)
             A1 = 0.5 * np.linalg.norm(np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]), axis=1)
-            Kg = np.where(free[g[:, :2]].any(axis=1), 0.5 * B * gl**2 / (2 * A1), 0.0)
-            pc, pt = _band_hinge_rest(mesh.pattern, P, S0, fold)
-            phi_cg = pt + pc  # mirror edges lie on a transverse crease: its progress scales them
+            Kg = np.where(free[g].any(axis=1), 0.5 * B * gl**2 / (2 * A1), 0.0)
+            phi_cg, phi_tg = _band_hinge_rest(mesh.pattern, P, S0, fold)
     fixed = np.asarray(fixed, int)
     if mesh.cells == "diagonal":
         plate = plate_stencils(mesh, across_creases=crease_band)
@@ -229,7 +239,7 @@ def build_model(mesh: Mesh, *, E: float, nu: float, t: float, psi0: float = np.p
     index = _evaluation_index(mesh, creases, plate, bars)
     return Model(mesh, E, nu, t, B, float(k), G, area, creases, K, Kg, phi_c.astype(float),
                  phi_cg.astype(float), fixed, Kb, Kb_free, plate, pattern, bars, float(crease_strain), band=band,
-                 phi_t_hinge=phi_t, plate_mirrored=mirrored, _index=index)
+                 phi_t_hinge=phi_t, phi_t_ghost=phi_tg, plate_mirrored=mirrored, _index=index)
 
 
 def _band_profile(u: np.ndarray, centre, S0: float, fold) -> tuple[np.ndarray, np.ndarray]:
@@ -324,7 +334,7 @@ def _boundary_face_hinges(mesh: Mesh, free_creases: bool = False) -> np.ndarray:
     if free_creases:
         free = boundary_vertices(mesh, free_only=True)
         face = np.flatnonzero(mesh.hinge_kind == BENDING)
-        return face[free[mesh.hinges[face][:, :2]].any(axis=1)]
+        return face[free[mesh.hinges[face]].any(axis=1)]
     free = ~mesh.inside.copy()
     free[mesh.hinges[mesh.hinge_kind != BENDING, :2].ravel()] = False
     free[mesh.ghosts[:, :2].ravel()] = False
@@ -436,7 +446,9 @@ def evaluate(model: Model, x: np.ndarray, s_central: float = 1.0, s_transverse: 
         gscale = np.where(ix["g_central"], s_central, s_transverse)
         datg = fold_angle_derivatives(x[g[:, 0]], x[g[:, 1]], x[g[:, 2]], _mirror(model, x[g[:, 2]]),
                                       hessian=order >= 2, gradient=order >= 1)
-        eg, gg, Hg = hinge_energy(datg, model.K_ghost, gscale * model.phi_c_ghost, order)
+        grest = (gscale * model.phi_c_ghost if model.phi_t_ghost is None
+                 else s_central * model.phi_c_ghost + s_transverse * model.phi_t_ghost)
+        eg, gg, Hg = hinge_energy(datg, model.K_ghost, grest, order)
     else:
         eg, gg, Hg = np.zeros(0), np.zeros((0, 9)), np.zeros((0, 9, 9))
     xf = x.ravel()

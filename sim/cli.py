@@ -423,6 +423,9 @@ def _handler(args, out) -> dict:
                              "--k-N cannot be given with it")
         if args.h_mm is None and args.resolution == "coarse":
             raise InputError("--crease-band needs a shell mesh: use --resolution medium/fine or --h-mm")
+        if args.thermal_creases:
+            raise InputError("--crease-band with --thermal-creases is not modelled: the thermal strain's bars lie "
+                             "on the crease lines, the bands' bending across them (untested together)")
     if args.holes:
         try:
             check_holes(pattern)
@@ -565,7 +568,8 @@ def summarize(res, resolution: str = "medium", reason: str = "", h_mm: float | N
     params = p.to_dict()
     params.update({"resolution": resolution, "h_mm": h_mm, "h_min_mm": float(res.mesh.h_min),
                    "model": "half" if res.model.is_half else "full",
-                   "k_N": res.model.k, "B_Nmm": res.model.B, "crease_strain": res.model.crease_strain})
+                   "k_N": None if res.model.band is not None else res.model.k,  # bands: no hinge stiffness
+                   "B_Nmm": res.model.B, "crease_strain": res.model.crease_strain})
     out = {
         "params": params,
         "R_mm": m.to_dict("mm")["R_mm"],

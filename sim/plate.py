@@ -190,7 +190,7 @@ def mirror_stencils(mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     ii = np.arange(1, nx - 1)
     c = (ny - 1) * nx + ii
     nodes = np.column_stack([c, c + 1, c - 1, c - nx, c - nx, c - nx + 1, c - nx - 1, c - nx + 1, c - nx - 1])
-    keep = mesh.in_faces[nodes].all(axis=1)
+    keep = mesh.in_faces[nodes].all(axis=1) & ~boundary_vertices(mesh, free_only=True)[c]  # as plate_stencils
     ii, nodes = ii[keep], nodes[keep]
     hE, hW = xs[ii + 1] - xs[ii], xs[ii] - xs[ii - 1]
     hS = np.full(len(ii), mesh.ys[-1] - mesh.ys[-2])

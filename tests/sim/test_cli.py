@@ -654,6 +654,7 @@ def test_seeds_of_a_flat_sheet_report_no_radius_and_no_spread(capsys):
     ([], "--crease-band needs --holes"),
     (["--holes", "--k-N", "0.01"], "--k-N cannot be given"),
     (["--holes", "--resolution", "coarse"], "needs a shell mesh"),
+    (["--holes", "--thermal-creases"], "is not modelled"),
 ])
 def test_crease_band_refusals_exit_2(capsys, extra, message):
     argv = ["--N", "3", "--l-mm", "12", "--w-mm", "10", "--t-mm", "0.3", "--crease-band", "--json", "--quiet"]

@@ -13,6 +13,7 @@ import pytest
 from accordion.pattern import Pattern
 from sim.assembly import build_model, evaluate
 from sim.boundary import rigid_constraints
+from sim.hinge import fold_angle
 from sim.mesh import accordion_mesh, build_mesh
 from sim.plate import band_rest_curvature, plate_energy, plate_stencils
 
@@ -41,10 +42,19 @@ def test_fd_gradient_and_hessian_with_the_bands_rest_curvature():
     rng = np.random.default_rng(7)
     x = mesh.vertices + rng.normal(scale=0.05, size=mesh.vertices.shape)
     check_derivatives(model, x, 0.7, 0.4, rng)
-    # the progress scales each family's rest curvature: unfolded, the bands are flat plate
-    flat = build_model(mesh, E=p.E, nu=p.nu, t=p.t, psi0=p.psi0, fixed=fixed)
+    # the progress scales each family's rest curvature and rest angles: unfolded, the bands
+    # are plain plate and the free-boundary hinges straight
     e0 = evaluate(model, x, 0.0, 0.0, 0)
-    assert e0.by_kind["membrane"] == pytest.approx(evaluate(flat, x, 0.0, 0.0, 0).by_kind["membrane"], rel=1e-12)
+    plain, _, _ = plate_energy(x, *model.plate, model.B, model.nu, 0)
+    ph = fold_angle(*(x[model.mesh.hinges[model.creases][:, j]] for j in range(4)))
+    hinges = 0.5 * model.K_hinge * ph**2
+    assert e0.energy - e0.by_kind["membrane"] == pytest.approx(plain.sum() + hinges.sum(), rel=1e-12)
+    # and at (1, 0) only the central family is folded
+    e10 = evaluate(model, x, 1.0, 0.0, 0)
+    rest = model.band[0]
+    folded, _, _ = plate_energy(x, *model.plate, model.B, model.nu, 0, rest)
+    hinges = 0.5 * model.K_hinge * (ph - model.phi_c_hinge) ** 2
+    assert e10.energy - e10.by_kind["membrane"] == pytest.approx(folded.sum() + hinges.sum(), rel=1e-12)
 
 
 @pytest.mark.parametrize("h_frac", [3, 5, 9])
@@ -183,10 +193,15 @@ def test_band_mesh_aligns_every_dual_cell_with_the_bands():
     for r in (np.abs(rc[:, 0]), np.abs(rt[:, 1])):
         share = r / kappa
         assert np.allclose(share * (1 - share), 0.0, atol=1e-9)
-    # the spacing across a band is at most the asked h_min = h / 3
-    assert np.diff(mesh.xs).min() <= 1.0 / 3 + 1e-12
-    ys_band = mesh.ys[np.abs(mesh.ys - p.w) <= p.S0]
-    assert np.diff(ys_band).max() <= 1.0 / 3 + 1e-12
+    # across every band the spacing is uniform and at most the asked h_min = h / 3, and the
+    # mid point between the last node inside and the first outside is at S0
+    for lines, centres in ((mesh.xs, [0.0]), (mesh.ys, p.w * np.arange(1, p.N + 1))):
+        for c in centres:
+            inside = np.sort(lines[np.abs(lines - c) <= p.S0 + 1e-12])
+            d = np.diff(inside)
+            assert len(d) >= 2 and d.max() <= 1.0 / 3 + 1e-12 and np.ptp(d) < 1e-12
+            beyond = lines[lines > inside[-1] + 1e-12].min()
+            assert 0.5 * (inside[-1] + beyond) == pytest.approx(c + p.S0, abs=1e-12)
 
 
 @pytest.mark.parametrize("half", [False, True])
