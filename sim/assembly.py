@@ -36,7 +36,14 @@ from .crease_bars import bar_energy
 from .hinge import fold_angle_derivatives, hinge_energy
 from .membrane import membrane_energy, rest_shape
 from .mesh import BENDING, CENTRAL, TRANSVERSE, Mesh
-from .plate import band_rest_curvature, boundary_vertices, mirror_stencils, plate_energy, plate_stencils
+from .plate import (
+    band_rest_curvature,
+    boundary_vertices,
+    mirror_stencils,
+    plate_energy,
+    plate_stencils,
+    transverse_fold_signs,
+)
 
 __all__ = ["Model", "Evaluation", "build_model", "evaluate", "hinge_angles"]
 
@@ -274,14 +281,14 @@ def _band_hinge_rest(p, P: np.ndarray, S0: float, fold: float) -> tuple[np.ndarr
     xm = P[:, :2, 0].mean(axis=1)
     ym = P[:, :2, 1].mean(axis=1)
     i = np.clip(np.rint(ym / p.w), 1, p.N).astype(int)
-    sign = np.array([[1.0 if p.transverse_assignment(j, side) == "V" else -1.0 for side in ("left", "right")]
-                     for j in range(1, p.N + 1)])
+    sign = transverse_fold_signs(p)
     st = np.where(xm < 0, sign[i - 1, 0], sign[i - 1, 1])
     out = []
-    for axis, centre, f in ((0, 0.0, -fold * np.ones(len(P))), (1, (i * p.w)[:, None], (st * fold)[:, None])):
+    for axis, centre, f in ((0, np.zeros((len(P), 1)), np.full((len(P), 1), -fold)),
+                            (1, (i * p.w)[:, None], (st * fold)[:, None])):
         Q = P.copy()
-        U, Z = _band_profile(P[:, :, axis], centre, S0, f if axis == 1 else f[:, None])
-        Q[:, :, axis], Q[:, :, 2] = U + (centre if axis == 1 else 0.0), Z
+        U, Z = _band_profile(P[:, :, axis], centre, S0, f)
+        Q[:, :, axis], Q[:, :, 2] = centre + U, Z
         phi = fold_angle(Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3])
         out.append(np.where(np.abs(phi) < 1e-14, 0.0, phi))
     return out[0], out[1]

@@ -39,7 +39,8 @@ from ._kernels import plate_kernel
 #: accordion._numba.call_sized)
 PARALLEL_MIN = {0: 25000, 1: 5000, 2: 1200}
 
-__all__ = ["plate_stencils", "plate_energy", "boundary_vertices", "band_fraction", "band_rest_curvature"]
+__all__ = ["plate_stencils", "plate_energy", "boundary_vertices", "band_fraction", "band_rest_curvature",
+           "mirror_stencils", "transverse_fold_signs"]
 
 # stencil order
 C, E_, W_, N_, S_, NE, NW, SE, SW = range(9)
@@ -118,6 +119,13 @@ def band_fraction(a: np.ndarray, b: np.ndarray, centre: float | np.ndarray, S0: 
     return np.clip(hi - lo, 0.0, None) / (b - a)
 
 
+def transverse_fold_signs(pattern) -> np.ndarray:
+    """(N, 2) float ndarray: +1 valley, -1 mountain, of transverse crease i (row i - 1) on the
+    left (x < 0) and right sides: the sign of its rest fold angle (valley positive)."""
+    return np.array([[1.0 if pattern.transverse_assignment(j, side) == "V" else -1.0 for side in ("left", "right")]
+                     for j in range(1, pattern.N + 1)])
+
+
 def band_rest_curvature(mesh, pattern, nodes: np.ndarray, S0: float, fold: float,
                         mirrored: np.ndarray | None = None):
     """Rest second fundamental form of every stencil in the crease-band model, at full fold.
@@ -164,8 +172,7 @@ def band_rest_curvature(mesh, pattern, nodes: np.ndarray, S0: float, fold: float
     i = np.clip(np.rint(yc / pattern.w), 1, pattern.N).astype(int)
     ft = band_fraction(ya, yb, i * pattern.w, S0)
     left = np.clip(-xa, 0.0, None).clip(max=xb - xa) / (xb - xa)
-    sign = np.array([[1.0 if pattern.transverse_assignment(j, side) == "V" else -1.0 for side in ("left", "right")]
-                     for j in range(1, pattern.N + 1)])
+    sign = transverse_fold_signs(pattern)
     rt[:, 1] = kappa * ft * (left * sign[i - 1, 0] + (1.0 - left) * sign[i - 1, 1])
     kind = np.where((fc > 0) | (ft > 0), np.where(fc >= ft, 1, 2), 0)
     return rc, rt, kind
