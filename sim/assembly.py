@@ -5,6 +5,10 @@ E(x) = sum_triangles W_StVK                          (sim.membrane)
      + sum_crease_hinges (K_c/2) (phi - s phi_c)^2, K_c = k |e|   (sim.hinge)
      [+ sum_crease_edges (EA/2L0)(L - L0(1 + s eps))^2: optional, sim.crease_bars]
 
+or, with ``crease_band``, the creases as bands of the plate 2 S0 wide whose stencils carry
+the rest curvature s (pi - Psi0) / (2 S0) across them (sim.plate.band_rest_curvature) in
+place of the crease hinges (the paper's FEM model of a crease).
+
 * K_b is the quadratic isometric bending model (Bergou et al. 2006) on the vertices inside
   the faces; no calibration constant is needed: a cylinder of curvature c stores
   (B/2) c^2 per area within 0.3% at any angle to the mesh (tests/sim/test_calibration.py).

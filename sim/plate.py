@@ -20,6 +20,11 @@ one stencil per iteration) and mapped back by the stencil's coefficients; both a
 finite differences in tests.  (Until 2026-12-12 the Hessian was forward-mode differentiation
 of the gradient in 27 directions with numpy: the same numbers to 6e-16, 17x slower.)
 
+Crease bands (sim.assembly.build_model(crease_band=True)): the stencils also sit on the
+crease lines and store W(II - II0), II0 the band's rest curvature (:func:`band_rest_curvature`),
+and a half model's mirror-plane vertices get stencils whose north nodes are the mirror
+images of the south ones (:func:`mirror_stencils`).
+
 This replaces the quadratic isometric model of sim.bending on grid meshes: that model sees
 only (tr II)^2 and leaves twisting and saddle modes of a flat plate without bending
 stiffness (measured: negative eigenvalues of a flat strip's Hessian under 0.5 x the Euler
