@@ -118,7 +118,7 @@ def psi_edge(result) -> dict:
     """
     model, mesh, pattern = result.model, result.mesh, result.pattern
     if getattr(model, "band", None) is not None:
-        return _dev2(_band_psi_edge(result), pattern)
+        return _dev2(_band_psi_edge(result), pattern, mesh.mirror_y is not None)
     phi, phig = hinge_angles(model, result.x)
     X = mesh.vertices
     l = pattern.l
@@ -136,15 +136,13 @@ def psi_edge(result) -> dict:
     h = mesh.hinges[model.creases]
     collect(h, phi, mesh.hinge_crease[model.creases], mesh.hinge_kind[model.creases])
     collect(mesh.ghosts, phig, mesh.ghost_crease, mesh.ghost_kind)
-    if mesh.mirror_y is not None:  # crease i mirrors crease N + 1 - i, sides unchanged
+    return _dev2(out, pattern, mesh.mirror_y is not None)
+
+
+def _dev2(out: dict, pattern, half: bool) -> dict:
+    if half:  # crease i mirrors crease N + 1 - i, sides unchanged
         for i in list(out):
-            j = pattern.N + 1 - i
-            if j not in out:
-                out[j] = list(out[i])
-    return _dev2(out, pattern)
-
-
-def _dev2(out: dict, pattern) -> dict:
+            out.setdefault(pattern.N + 1 - i, list(out[i]))
     psi0 = pattern.psi0_deg
     vals = np.array([v for i in sorted(out) for v in out[i]], float)
     dev2 = float(np.nanmean((vals - psi0) ** 2)) if vals.size else None
@@ -186,9 +184,6 @@ def _band_psi_edge(result, at: float = 1.0) -> dict[int, list]:
                 continue
             c = nb @ na / (np.linalg.norm(nb) * np.linalg.norm(na))
             out.setdefault(i, [math.nan, math.nan])[side] = math.degrees(math.pi - math.acos(np.clip(c, -1, 1)))
-    if m is not None:  # crease i mirrors crease N + 1 - i, sides unchanged
-        for i in list(out):
-            out.setdefault(p.N + 1 - i, list(out[i]))
     return out
 
 

@@ -53,18 +53,16 @@ C, E_, W_, N_, S_, NE, NW, SE, SW = range(9)
 
 def boundary_vertices(mesh, free_only: bool = False) -> np.ndarray:
     """(n,) bool: the vertex is an end of a boundary edge (free edge, hole rim, mirror plane;
-    ``free_only``: not counting the mirror plane's edges)."""
-    f = mesh.faces
-    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    uniq, count = np.unique(e[:, 0].astype(np.int64) * mesh.n_vertices + e[:, 1], return_counts=True)
-    b = uniq[count == 1]
-    if free_only and mesh.mirror_y is not None:
-        y = mesh.vertices[:, 1]
-        on = np.abs(y - mesh.mirror_y) < 1e-9
-        b = b[~(on[b // mesh.n_vertices] & on[b % mesh.n_vertices])]
+    ``free_only``: not counting the mirror plane's edges, the mesh's ``ghosts``)."""
+    from .mesh import _hinges
+
+    boundary = _hinges(mesh.faces, mesh.n_vertices)[1][:, :2]
+    if free_only and len(mesh.ghosts):
+        on = np.zeros(mesh.n_vertices, bool)
+        on[mesh.ghosts[:, :2].ravel()] = True
+        boundary = boundary[~on[boundary].all(axis=1)]
     out = np.zeros(mesh.n_vertices, bool)
-    out[b // mesh.n_vertices] = True
-    out[b % mesh.n_vertices] = True
+    out[boundary.ravel()] = True
     return out
 
 
