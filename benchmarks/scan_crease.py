@@ -89,7 +89,8 @@ def score(code, r, truth_pts, R_true, dt):
         return row
     d = cKDTree(truth_pts).query(np.asarray(r["crease_points"]))[0]
     row.update(R_rel=r["R_mm"] / R_true - 1, d_median=float(np.median(d)),
-               d_p95=float(np.percentile(d, 95)), d_max=float(d.max()))
+               d_p95=float(np.percentile(d, 95)), d_max=float(d.max()),
+               end_to_edge_mm=r.get("crease_end_to_edge_mm"))
     return row
 
 

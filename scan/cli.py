@@ -76,6 +76,13 @@ SUPPORT_HINT_FRACTION = 0.6
 RETRY_SUPPORT_FRACTIONS = (0.55, 0.45)
 #: The central crease shows a transverse fold at this fraction of its N junctions at least.
 MIN_JUNCTION_FRACTION = 0.5
+#: With the pattern known, a crease whose end lies farther than this fraction of
+#: min(w, l) from the sheet's edge is not the central crease (see :func:`_end_problem`).
+#: Measured (2026-12-14): the accepted creases of `benchmarks/scan_crease.py`'s 150 scans
+#: end within 0.91 mm of the edge (0.06 min(w, l) at most); the transverse crease that a
+#: scan of the simulated N=5 l=70 w=10 state had taken for the central one (R 4.1x the
+#: truth, exit 0) ended 9.4 mm = 0.94 min(w, l) inside.
+MAX_END_TO_EDGE = 0.5
 
 
 def _check_arc(d: dict, crease, w_mm) -> None:
@@ -228,6 +235,47 @@ def _trace_at_smaller_supports(scan, args, L, validate, first, support_mm, warni
                    f"mm, and tracing again at {' and '.join(tried)} mm found no crease either; "), None
 
 
+def _sheet_edge(vertices, faces):
+    """KD-tree of the vertices on the sheet's own edge (boundary loops at least half as
+    large as the largest: not holes, not the rings removed outliers leave), or None where
+    it is not known (a point cloud, ``faces`` None or empty)."""
+    from scipy.spatial import cKDTree
+
+    from .trust import boundary_mask
+
+    if faces is None or not len(faces):
+        return None
+    b = boundary_mask(vertices, faces, math.inf)
+    return cKDTree(np.asarray(vertices, float)[b]) if b.any() else None
+
+
+def _end_distances(points, edge):
+    """Distances (mm) of the crease's first and last points from the sheet's edge, or None."""
+    if edge is None:
+        return None
+    P = np.asarray(points, float)
+    return [float(d) for d in edge.query(P[[0, -1]])[0]]
+
+
+def _end_problem(ends, w, l):
+    """Why a crease whose end lies inside the sheet is not the central crease (or None).
+
+    The central crease runs from one end of the sheet to the other; a transverse crease
+    traced from the free edge ends where it meets the central crease, at least
+    min(w, l) from the sheet's edge (the first transverse crease is w from the sheet's
+    end; the free edges are l from the central crease).  ``MAX_END_TO_EDGE`` of that
+    separates the two."""
+    if ends is None or w is None:
+        return None
+    far = min(w, l) if l is not None else w
+    worst = max(ends)
+    if worst > MAX_END_TO_EDGE * far:
+        return (f"the crease found ends {worst:.1f} mm inside the sheet, away from its edge (the central crease "
+                f"runs from one end of the sheet to the other; a transverse crease meets it at least "
+                f"min(w, l) = {far:.3g} mm from the edge): it is probably a transverse crease")
+    return None
+
+
 def _check_junctions(ev, N):
     """Refuse a crease along which fewer than half the junctions show a transverse fold:
     it is not the central crease (exit 3)."""
@@ -353,11 +401,15 @@ def _handler(args, out) -> dict:
         L = (args.N + 1) * args.w_mm if args.N is not None and args.w_mm is not None else None
         measured = []  # (crease points, their evidence): the points are kept, so `is` is safe
 
+        # several fused scans: their union has no one edge
+        edge = _sheet_edge(scan.vertices, scan.faces) if len(args.mesh) == 1 else None
+
         def is_central(ct):
             # the central crease crosses the N transverse creases: its junctions show their folds
             ev = measure_regime(scan.vertices, ct.points, args.N, args.w_mm)
             measured.append((ct.points, ev))
-            return ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N
+            return (ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N
+                    and _end_problem(_end_distances(ct.points, edge), args.w_mm, args.l_mm) is None)
 
         crease = extract_crease(scan.vertices, tmap.mean, tmap.normal, tmap.support, trusted=trusted,
                                 expected_length=L, validate=is_central if L is not None else None)
@@ -400,6 +452,11 @@ def _handler(args, out) -> dict:
             if note:
                 warnings.append(note)
             _check_junctions(ev, args.N)
+            ends = _end_distances(crease.points, edge)
+            result["crease_end_to_edge_mm"] = ends
+            problem = _end_problem(ends, args.w_mm, args.l_mm)
+            if problem:
+                raise AnalysisError(problem)
             result["regime"] = ev["regime"]
             result["regime_evidence"] = ev
             if ev["regime"] is None:

@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["boundary_vertices", "boundary_distance", "max_trusted_support", "trusted_mask", "TRUST_OFFSET"]
+__all__ = ["boundary_vertices", "boundary_mask", "boundary_distance", "max_trusted_support", "trusted_mask",
+           "TRUST_OFFSET"]
 
 #: Largest tangential centroid offset (in units of the support) of a trusted vertex of a
 #: point cloud: interior vertices of the test patches stay below 0.02, vertices within h
@@ -60,25 +61,25 @@ def boundary_vertices(faces: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def boundary_distance(points: np.ndarray, faces: np.ndarray, min_hole: float = 0.0) -> np.ndarray:
-    """Euclidean distance from each vertex to the nearest boundary vertex (inf if closed).
+def boundary_mask(points: np.ndarray, faces: np.ndarray, min_hole: float = 0.0) -> np.ndarray:
+    """Vertices on the surface's boundary loops, small loops left out.
 
     Parameters
     ----------
     points : (n, 3) float ndarray
     faces : (m, 3) int ndarray
     min_hole : float
-        Boundary loops whose extent (largest bounding-box side) is below this are
-        ignored, unless at least half as large as the largest loop: a removed outlier
-        leaves a one-ring hole that hardly changes the fit.
+        Boundary loops whose extent (largest bounding-box side, mm) is below this are
+        left out, unless at least half as large as the largest loop: a removed outlier
+        leaves a one-ring hole that hardly changes the fit.  ``inf`` keeps only the
+        loops at least half as large as the largest (a sheet's own edge).
 
     Returns
     -------
-    (n,) float ndarray
+    (n,) bool ndarray
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
 
     P = np.asarray(points, float)
     n = len(P)
@@ -103,6 +104,27 @@ def boundary_distance(points: np.ndarray, faces: np.ndarray, min_hole: float = 0
     else:
         b[be // n] = True
         b[be % n] = True
+    return b
+
+
+def boundary_distance(points: np.ndarray, faces: np.ndarray, min_hole: float = 0.0) -> np.ndarray:
+    """Euclidean distance from each vertex to the nearest boundary vertex (inf if closed).
+
+    Parameters
+    ----------
+    points : (n, 3) float ndarray
+    faces : (m, 3) int ndarray
+    min_hole : float
+        As in :func:`boundary_mask`.
+
+    Returns
+    -------
+    (n,) float ndarray
+    """
+    from scipy.spatial import cKDTree
+
+    P = np.asarray(points, float)
+    b = boundary_mask(P, faces, min_hole)
     if not b.any():
         return np.full(len(P), np.inf)
     d, _ = cKDTree(P[b]).query(P, workers=-1)

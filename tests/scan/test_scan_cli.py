@@ -230,3 +230,37 @@ def test_a_closed_surface_wound_inward_is_named(tmp_path, capsys):
         said = any("wound inward" in w for w in d["warnings"])
         assert said == inward
         assert math.copysign(1.0, d["curvature"]["median_H_per_mm"]) == (-1.0 if inward else 1.0)
+
+
+@pytest.mark.parametrize("junction", [1, 5])
+def test_a_crease_ending_inside_the_sheet_is_not_the_central_one(junction):
+    """The central crease runs from one end of the sheet to the other; a transverse crease
+    traced from the free edge ends where it meets the central one, w or more inside the
+    sheet (a scan of the simulated N=5 l=70 w=10 state printed R = 4.1x the truth from a
+    half transverse crease before this test, 2026-12-14)."""
+    from scan.cli import MAX_END_TO_EDGE, _end_distances, _end_problem, _sheet_edge
+    from scan.synthetic import accordion_scan
+
+    N, w, l, spacing = 9, 10.0, 30.0, 0.4
+    A = accordion_scan(R=60.0, N=N, w=w, l=l, spacing=spacing, noise=0.0, n_holes=0, outlier_fraction=0.0,
+                       pose=False)
+    edge = _sheet_edge(A.vertices, A.faces)
+    ends = _end_distances(A.crease, edge)
+    assert max(ends) < 1e-9 + spacing  # the true crease's ends are grid points of the edge
+    assert _end_problem(ends, w, l) is None
+    # a transverse crease, from the free edge (u = l) to the central crease (u = 0): the
+    # generator's grid is s-major, nu points across
+    nu = 2 * int(round(l / spacing)) + 1
+    i_s = int(round(junction * w / spacing))
+    half = A.vertices[i_s * nu + np.arange(nu - 1, nu // 2 - 1, -1)]
+    ends = _end_distances(half, edge)
+    assert ends[0] < 1e-9
+    # inside: no nearer than the geodesic distance to the sheet's end or its free edges
+    # allows on these folded flanks, and at least 0.9 min(w, l)
+    assert 0.9 * min(w, l) <= ends[1] <= min(junction * w, l) + 1e-9
+    assert ends[1] > MAX_END_TO_EDGE * min(w, l)
+    problem = _end_problem(ends, w, l)
+    assert problem and "transverse crease" in problem
+    # unknown edge (point clouds): no test
+    assert _end_distances(half, None) is None and _end_problem(None, w, l) is None
+    assert _sheet_edge(A.vertices, None) is None

@@ -75,13 +75,20 @@ def test_scan_of_state_keeps_the_surface_and_its_truth(state):
     assert len(pieces) == 1  # ... in one piece
 
 
-def _analyze(state, tmp_path, capsys, seed):
-    A = scan_of_state(state.vertices, state.faces, state.rest_vertices, state.crease, 5, 14.3, 30.0,
-                      spacing=0.6, noise=0.1, rng=np.random.default_rng(seed))
+def analyze_state(S, N, w, l, tmp_path, capsys, seed):
+    """A scan of the state S (0.6 mm grid, 0.1 mm noise, the generator's holes, outliers and
+    pose, ``seed``) through analyze-scan in-process with the pattern given: (scan, exit
+    code, JSON)."""
+    A = scan_of_state(S.vertices, S.faces, S.rest_vertices, S.crease, N, w, l, spacing=0.6, noise=0.1,
+                      rng=np.random.default_rng(seed))
     path = tmp_path / "state_scan.ply"
     trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
-    code = main([str(path), "--N", "5", "--w-mm", "14.3", "--l-mm", "30", "--json", "--quiet"])
+    code = main([str(path), "--N", str(N), "--w-mm", f"{w:g}", "--l-mm", f"{l:g}", "--json", "--quiet"])
     return A, code, json.loads(capsys.readouterr().out)
+
+
+def _analyze(state, tmp_path, capsys, seed):
+    return analyze_state(state, 5, 14.3, 30.0, tmp_path, capsys, seed)
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])
@@ -172,12 +179,7 @@ def long_state():
 
 
 def _analyze_long(long_state, tmp_path, capsys, seed):
-    A = scan_of_state(long_state.vertices, long_state.faces, long_state.rest_vertices, long_state.crease, 9,
-                      14.3, 100.0, spacing=0.6, noise=0.1, rng=np.random.default_rng(seed))
-    path = tmp_path / "long_state.ply"
-    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
-    code = main([str(path), "--N", "9", "--w-mm", "14.3", "--l-mm", "100", "--json", "--quiet"])
-    return A, code, json.loads(capsys.readouterr().out)
+    return analyze_state(long_state, 9, 14.3, 100.0, tmp_path, capsys, seed)
 
 
 @pytest.mark.parametrize("seed", [1, 3])
@@ -258,13 +260,7 @@ def test_faces_that_bend_away_from_the_crease_do_not_bias_R(bent_face_state, tmp
     (seeds 21-28: -0.05 to +0.71%); crease median 0.06-0.08 mm and max 0.16-0.46 mm on
     seeds 21-28, against 0.06-0.15 and 0.60-1.38 mm before."""
 
-    s = bent_face_state
-    A = scan_of_state(s.vertices, s.faces, s.rest_vertices, s.crease, 7, 12.0, 50.0, spacing=0.6, noise=0.1,
-                      rng=np.random.default_rng(seed))
-    path = tmp_path / "bent.ply"
-    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
-    code = main([str(path), "--N", "7", "--w-mm", "12", "--l-mm", "50", "--json", "--quiet"])
-    r = json.loads(capsys.readouterr().out)
+    A, code, r = analyze_state(bent_face_state, 7, 12.0, 50.0, tmp_path, capsys, seed)
     assert code == 0, r.get("error")
     assert r["R_mm"] == pytest.approx(A.R, rel=0.01)
     d = crease_distances(A, r)
@@ -306,3 +302,21 @@ def test_narrow_faces_are_traced_at_a_smaller_support(narrow_state, tmp_path, ca
     assert main(argv) == 3
     err = json.loads(capsys.readouterr().out)["error"]
     assert "try --filter-scale 6.2" in err
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_half_transverse_crease_is_never_measured_as_the_central_one(tmp_path, capsys, seed):
+    """The simulated N=5 l=70 w=10 Psi0=90 state (regime II, faces 7 w long; stored, made
+    2026-12-14 with the code of 95c16fb by `truth_state(..., "medium", h_mm=w / 1.5)`), scanned
+    as `benchmarks/scan_regime.py` does (0.6 mm grid, 0.1 mm noise).  Before the crease's ends
+    were checked against the sheet's edge, seed 2 printed R = 209 mm for 51 mm (exit 0): it
+    had followed the first transverse crease from the free edge to the central one (70 mm, within
+    25% of (N+1) w = 60 mm, with 3 of 5 junction folds where facet ridges cross it).  Now: a
+    wrong crease is refused or another is found; whatever is measured is within 2%."""
+    A, code, r = analyze_state(stored_state("N5_l70_w10_psi90_2026-12-14"), 5, 10.0, 70.0, tmp_path, capsys, seed)
+    assert code in (0, 3)
+    if code == 3:
+        return
+    assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
+    assert np.median(crease_distances(A, r)) < 0.3
+    assert max(r["crease_end_to_edge_mm"]) < 2.0
