@@ -235,26 +235,47 @@ def _trace_at_smaller_supports(scan, args, L, validate, first, support_mm, warni
                    f"mm, and tracing again at {' and '.join(tried)} mm found no crease either; "), None
 
 
-def _sheet_edge(vertices, faces):
-    """KD-tree of the vertices on the sheet's own edge (boundary loops at least half as
-    large as the largest: not holes, not the rings removed outliers leave), or None where
-    it is not known (a point cloud, ``faces`` None or empty)."""
+def _sheet_edge(vertices, faces, reach):
+    """``distances(ends) -> list of float``: how far (mm) each of the points ``ends`` lies
+    from the sheet's own edge.
+
+    A mesh (``faces``): the boundary loops at least half as large as the largest (not
+    holes, not the rings removed outliers leave).  A point cloud, or several fused scans
+    whose union has no one edge (``faces`` None): the points within ``reach`` of each end
+    that :func:`scan.trust.cloud_edge` finds on an edge (holes' rims included, so a hole
+    near an end can only make the test pass); ``reach`` when there is none that near, a
+    lower bound."""
     from scipy.spatial import cKDTree
 
-    from .trust import boundary_mask
+    from .trust import boundary_mask, cloud_edge
 
-    if faces is None or not len(faces):
-        return None
-    b = boundary_mask(vertices, faces, math.inf)
-    return cKDTree(np.asarray(vertices, float)[b]) if b.any() else None
+    V = np.asarray(vertices, float)
+    if faces is not None and len(faces):
+        b = boundary_mask(V, faces, math.inf)
+        if not b.any():
+            return lambda ends: [math.inf] * len(ends)
+        edge = cKDTree(V[b])
+        return lambda ends: [float(d) for d in edge.query(np.asarray(ends, float))[0]]
+    tree = cKDTree(V)
+
+    def distances(ends):
+        out = []
+        for e in np.asarray(ends, float):
+            near = np.asarray(tree.query_ball_point(e, reach), np.int64)
+            on = near[cloud_edge(V, tree, near)]
+            out.append(float(np.linalg.norm(V[on] - e, axis=1).min()) if len(on) else float(reach))
+        return out
+
+    return distances
 
 
 def _end_distances(points, edge):
-    """Distances (mm) of the crease's first and last points from the sheet's edge, or None."""
+    """Distances (mm) of the crease's first and last points from the sheet's edge
+    (``edge``: :func:`_sheet_edge`), or None when the edge is not known."""
     if edge is None:
         return None
     P = np.asarray(points, float)
-    return [float(d) for d in edge.query(P[[0, -1]])[0]]
+    return edge(P[[0, -1]])
 
 
 def _end_problem(ends, w, l):
@@ -401,8 +422,12 @@ def _handler(args, out) -> dict:
         L = (args.N + 1) * args.w_mm if args.N is not None and args.w_mm is not None else None
         measured = []  # (crease points, their evidence): the points are kept, so `is` is safe
 
-        # several fused scans: their union has no one edge
-        edge = _sheet_edge(scan.vertices, scan.faces) if len(args.mesh) == 1 else None
+        edge = None
+        if L is not None:
+            far = min(args.w_mm, args.l_mm) if args.l_mm is not None else args.w_mm
+            # several fused scans: their union's boundary is not the sheet's edge
+            edge = _sheet_edge(scan.vertices, scan.faces if len(args.mesh) == 1 else None,
+                               1.5 * MAX_END_TO_EDGE * far)
 
         def is_central(ct):
             # the central crease crosses the N transverse creases: its junctions show their folds

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["boundary_vertices", "boundary_mask", "boundary_distance", "max_trusted_support", "trusted_mask",
-           "TRUST_OFFSET"]
+__all__ = ["boundary_vertices", "boundary_mask", "boundary_distance", "cloud_edge", "max_trusted_support",
+           "trusted_mask", "TRUST_OFFSET", "EDGE_OFFSET"]
 
 #: Largest tangential centroid offset (in units of the support) of a trusted vertex of a
 #: point cloud: interior vertices of the test patches stay below 0.02, vertices within h
@@ -33,6 +33,13 @@ TRUST_OFFSET = 0.02
 #: Holes smaller than this fraction of the support (e.g. a removed outlier's one ring)
 #: do not make their surroundings untrusted.
 TRUST_MIN_HOLE = 0.25
+#: A point of a point cloud is on an edge when the centroid of its ``EDGE_NEIGHBOURS``
+#: nearest neighbours lies more than this many mean neighbour distances from it in its
+#: tangent plane.  Measured on idealised accordion clouds (spacing 0.3-0.6 mm, noise 0-0.1
+#: mm): points three spacings or more from any edge 0.09-0.33 at most (0.33: noise a third
+#: of the spacing), points of the sheet's outer edge 0.42-0.46 and above (5th percentile).
+EDGE_OFFSET = 0.35
+EDGE_NEIGHBOURS = 32
 #: Largest trusted support, in units of the surface's bounding-box diagonal.
 MAX_SUPPORT_EXTENT = 0.5
 
@@ -129,6 +136,40 @@ def boundary_distance(points: np.ndarray, faces: np.ndarray, min_hole: float = 0
         return np.full(len(P), np.inf)
     d, _ = cKDTree(P[b]).query(P, workers=-1)
     return d
+
+
+def cloud_edge(points: np.ndarray, tree, which: np.ndarray) -> np.ndarray:
+    """Which of the points ``which`` lie on an edge of the point cloud (an open boundary
+    or a hole's rim), by the tangential offset of their neighbours' centroid
+    (``EDGE_OFFSET``, ``EDGE_NEIGHBOURS``; the tangent plane from the neighbours'
+    covariance).
+
+    Parameters
+    ----------
+    points : (n, 3) float ndarray
+    tree : scipy.spatial.cKDTree
+        Of ``points``.
+    which : (m,) int ndarray
+        Indices of the points to test.
+
+    Returns
+    -------
+    (m,) bool ndarray
+    """
+    P = np.asarray(points, float)
+    which = np.asarray(which, np.int64)
+    if len(which) == 0:
+        return np.zeros(0, bool)
+    k = min(EDGE_NEIGHBOURS, len(P) - 1)
+    if k < 3:
+        return np.ones(len(which), bool)
+    d, idx = tree.query(P[which], k + 1)
+    Q = P[idx[:, 1:]] - P[which][:, None]
+    c = Q.mean(axis=1)
+    Qc = Q - c[:, None]
+    normal = np.linalg.eigh(np.einsum("nki,nkj->nij", Qc, Qc))[1][:, :, 0]
+    tangential = c - np.sum(c * normal, axis=1)[:, None] * normal
+    return np.linalg.norm(tangential, axis=1) > EDGE_OFFSET * d[:, 1:].mean(axis=1)
 
 
 def max_trusted_support(points: np.ndarray) -> float:

@@ -233,20 +233,26 @@ def test_a_closed_surface_wound_inward_is_named(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("junction", [1, 5])
-def test_a_crease_ending_inside_the_sheet_is_not_the_central_one(junction):
+@pytest.mark.parametrize("cloud", [False, True])
+def test_a_crease_ending_inside_the_sheet_is_not_the_central_one(junction, cloud):
     """The central crease runs from one end of the sheet to the other; a transverse crease
     traced from the free edge ends where it meets the central one, w or more inside the
     sheet (a scan of the simulated N=5 l=70 w=10 state printed R = 4.1x the truth from a
-    half transverse crease before this test, 2026-12-14)."""
+    half transverse crease before this test, 2026-12-14).  On a mesh the edge is its
+    largest boundary loops; on a point cloud the points whose neighbours lie to one side
+    (noise 0.1 mm here, a quarter of the spacing)."""
     from scan.cli import MAX_END_TO_EDGE, _end_distances, _end_problem, _sheet_edge
     from scan.synthetic import accordion_scan
 
     N, w, l, spacing = 9, 10.0, 30.0, 0.4
-    A = accordion_scan(R=60.0, N=N, w=w, l=l, spacing=spacing, noise=0.0, n_holes=0, outlier_fraction=0.0,
-                       pose=False)
-    edge = _sheet_edge(A.vertices, A.faces)
+    A = accordion_scan(R=60.0, N=N, w=w, l=l, spacing=spacing, noise=0.1 if cloud else 0.0, n_holes=0,
+                       outlier_fraction=0.0, pose=False)
+    reach = 1.5 * MAX_END_TO_EDGE * min(w, l)
+    edge = _sheet_edge(A.vertices, None if cloud else A.faces, reach)
+    # the true crease's ends are grid points of the edge (the cloud's: its edge points
+    # within two spacings, under the noise)
     ends = _end_distances(A.crease, edge)
-    assert max(ends) < 1e-9 + spacing  # the true crease's ends are grid points of the edge
+    assert max(ends) < (2.0 if cloud else 1e-9 + 1.0) * spacing
     assert _end_problem(ends, w, l) is None
     # a transverse crease, from the free edge (u = l) to the central crease (u = 0): the
     # generator's grid is s-major, nu points across
@@ -254,13 +260,34 @@ def test_a_crease_ending_inside_the_sheet_is_not_the_central_one(junction):
     i_s = int(round(junction * w / spacing))
     half = A.vertices[i_s * nu + np.arange(nu - 1, nu // 2 - 1, -1)]
     ends = _end_distances(half, edge)
-    assert ends[0] < 1e-9
-    # inside: no nearer than the geodesic distance to the sheet's end or its free edges
-    # allows on these folded flanks, and at least 0.9 min(w, l)
-    assert 0.9 * min(w, l) <= ends[1] <= min(junction * w, l) + 1e-9
+    assert ends[0] < 2.0 * spacing
+    if cloud:  # nothing on the edge within reach of the inner end: reach, a lower bound
+        assert ends[1] == reach
+    else:  # no nearer than the geodesic distance to the sheet's end or its free edges allows
+        assert 0.9 * min(w, l) <= ends[1] <= min(junction * w, l) + 1e-9
     assert ends[1] > MAX_END_TO_EDGE * min(w, l)
     problem = _end_problem(ends, w, l)
     assert problem and "transverse crease" in problem
-    # unknown edge (point clouds): no test
     assert _end_distances(half, None) is None and _end_problem(None, w, l) is None
-    assert _sheet_edge(A.vertices, None) is None
+
+
+def test_cloud_edge_finds_the_edge_and_the_holes():
+    """scan.trust.cloud_edge on an idealised accordion cloud with holes and 0.1 mm noise:
+    every point of the sheet's outer edge loop, or nearly, is found, and no point three
+    spacings or more from any edge."""
+    from scipy.spatial import cKDTree
+
+    from scan.synthetic import accordion_scan
+    from scan.trust import boundary_mask, cloud_edge
+
+    A = accordion_scan(R=60.0, N=9, w=10.0, l=30.0, spacing=0.4, noise=0.1, outlier_fraction=0.0,
+                       rng=np.random.default_rng(3))
+    P = A.vertices
+    tree = cKDTree(P)
+    found = cloud_edge(P, tree, np.arange(len(P)))
+    outer = boundary_mask(P, A.faces, math.inf)
+    rims = boundary_mask(P, A.faces, 0.0)
+    far = cKDTree(P[rims]).query(P)[0] > 3 * 0.4
+    assert found[outer].mean() > 0.97
+    assert not found[far].any()
+    assert cloud_edge(P, tree, np.zeros(0, np.int64)).shape == (0,)
