@@ -244,7 +244,7 @@ def _sheet_edge(vertices, faces, reach):
     whose union has no one edge (``faces`` None): the points within ``reach`` of each end
     that :func:`scan.trust.cloud_edge` finds on an edge (holes' rims included, so a hole
     near an end can only make the test pass); ``reach`` when there is none that near, a
-    lower bound."""
+    lower bound.  None for a closed mesh."""
     from scipy.spatial import cKDTree
 
     from .trust import boundary_mask, cloud_edge
@@ -253,7 +253,7 @@ def _sheet_edge(vertices, faces, reach):
     if faces is not None and len(faces):
         b = boundary_mask(V, faces, math.inf)
         if not b.any():
-            return lambda ends: [math.inf] * len(ends)
+            return None  # closed (a sheet scanned from both sides and fused): no edge to test
         edge = cKDTree(V[b])
         return lambda ends: [float(d) for d in edge.query(np.asarray(ends, float))[0]]
     tree = cKDTree(V)
@@ -278,6 +278,12 @@ def _end_distances(points, edge):
     return edge(P[[0, -1]])
 
 
+def _edge_scale(w, l):
+    """min(w, l), mm (w alone when l is not given): how far inside the sheet a transverse
+    crease meets the central one at the least."""
+    return min(w, l) if l is not None else w
+
+
 def _end_problem(ends, w, l):
     """Why a crease whose end lies inside the sheet is not the central crease (or None).
 
@@ -288,7 +294,7 @@ def _end_problem(ends, w, l):
     separates the two."""
     if ends is None or w is None:
         return None
-    far = min(w, l) if l is not None else w
+    far = _edge_scale(w, l)
     worst = max(ends)
     if worst > MAX_END_TO_EDGE * far:
         return (f"the crease found ends {worst:.1f} mm inside the sheet, away from its edge (the central crease "
@@ -424,10 +430,9 @@ def _handler(args, out) -> dict:
 
         edge = None
         if L is not None:
-            far = min(args.w_mm, args.l_mm) if args.l_mm is not None else args.w_mm
             # several fused scans: their union's boundary is not the sheet's edge
             edge = _sheet_edge(scan.vertices, scan.faces if len(args.mesh) == 1 else None,
-                               1.5 * MAX_END_TO_EDGE * far)
+                               1.5 * MAX_END_TO_EDGE * _edge_scale(args.w_mm, args.l_mm))
 
         def is_central(ct):
             # the central crease crosses the N transverse creases: its junctions show their folds
@@ -466,6 +471,7 @@ def _handler(args, out) -> dict:
         result["crease_points"] = crease.points
         result["vertices"] = m.to_input_frame(m.vertices_2d)
         result["crease_fold_deg"] = crease.fold_deg
+        result["crease_end_to_edge_mm"] = None  # measured below with the pattern
         result["crease_fit_rms_mm"] = crease.rms_mm
         if math.isfinite(m.R) and m.fit.arc_angle_deg < 1.0:
             warnings.append("nearly straight: quote curvature_per_mm and its interval, not R")

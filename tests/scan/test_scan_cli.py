@@ -269,6 +269,9 @@ def test_a_crease_ending_inside_the_sheet_is_not_the_central_one(junction, cloud
     problem = _end_problem(ends, w, l)
     assert problem and "transverse crease" in problem
     assert _end_distances(half, None) is None and _end_problem(None, w, l) is None
+    # a closed mesh (a sheet scanned from both sides and fused) has no edge to test against
+    S = sphere(10.0, 2000)
+    assert _sheet_edge(S.vertices, S.faces, reach) is None
 
 
 def test_cloud_edge_finds_the_edge_and_the_holes():
