@@ -19,7 +19,8 @@ from .circle import CircleFit, fit_circle
 from .plane import Plane, fit_plane
 from .polyline import Segmentation, detect_vertices, kappa_discrete, segmentation_from_breaks
 
-__all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile", "STRAIGHT_ARC_DEG", "ZIGZAG_SIGMAS"]
+__all__ = ["CreaseMeasurement", "measure_crease", "curvature_profile", "STRAIGHT_ARC_DEG", "ZIGZAG_SIGMAS",
+           "WIDE_R_INTERVAL"]
 
 #: Below this subtended angle a crease is straight (rounding-level curvature).
 STRAIGHT_ARC_DEG = 1e-6
@@ -27,6 +28,10 @@ STRAIGHT_ARC_DEG = 1e-6
 #: this many of its standard errors, than the mean turning angle and than rounding
 #: (``STRAIGHT_ARC_DEG``) (:attr:`CreaseMeasurement.zigzag`).
 ZIGZAG_SIGMAS = 3.0
+#: A warning says so when R's 95% interval reaches farther than this fraction of R from it
+#: (short creases: held-out scans of N = 3 sheets with 7-8 mm faces read R 1.2-3.0% off
+#: with intervals of +-1-2.7%, benchmarks/results/scan_heldout.md).
+WIDE_R_INTERVAL = 0.02
 
 
 @dataclass(frozen=True)
@@ -297,6 +302,11 @@ def measure_crease(
     elif lo_c <= 0 <= hi_c or fit.arc_angle_deg < STRAIGHT_ARC_DEG:
         warnings.append("the crease is straight within its uncertainty: R is unbounded (reported as null); "
                         "quote the curvature and its interval")
+    elif np.isfinite(R) and np.all(np.isfinite(R_ci)):
+        reach = max(R_ci[1] - R, R - R_ci[0]) / abs(R)
+        if reach > WIDE_R_INTERVAL:
+            warnings.append(f"R is known to {100 * reach:.1f}% only (95% interval {R_ci[0]:.4g} to {R_ci[1]:.4g}): "
+                            "quote the interval")
     kappa = None
     if N is not None and w is not None and seg is not None and len(theta) == N:
         kappa = kappa_discrete(theta, N, w)

@@ -162,6 +162,11 @@ def report(rows) -> str:
         undecided = sum(r["regime"] is None for r in st)
         lines += ["", f"Regime on the analysed scans of simulated states: {same} the simulation's, {undecided} "
                       f"undecided, {len(st) - same - undecided} another."]
+    for name, kind in (("idealised", "ideal"), ("simulated", "state")):
+        ci = [r for r in rows if r["kind"] == kind and "R_rel" in r and r.get("R_ci95")]
+        inside = sum(r["R_ci95"][0] <= r["R_true"] <= r["R_ci95"][1] for r in ci)
+        lines += ["", f"{name}: the true R inside the reported 95% interval (R_mm_ci95) on {inside} of {len(ci)} "
+                      "analysed scans."]
     bad = [r for r in rows if "R_rel" in r and abs(r["R_rel"]) > 0.02]
     if bad:
         lines += ["", "Analysed scans with R beyond 2% of the truth:", ""]

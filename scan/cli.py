@@ -79,7 +79,7 @@ MIN_JUNCTION_FRACTION = 0.5
 #: With the pattern known, a crease whose end lies farther than this fraction of
 #: min(w, l) from the sheet's edge is not the central crease (see :func:`_end_problem`).
 #: Measured (2026-12-14): the accepted creases of `benchmarks/scan_crease.py`'s 150 scans
-#: end within 0.91 mm of the edge (0.06 min(w, l) at most); the transverse crease that a
+#: end within 0.91 mm of the edge (0.11 min(w, l) at most); the transverse crease that a
 #: scan of the simulated N=5 l=70 w=10 state had taken for the central one (R 4.1x the
 #: truth, exit 0) ended 9.4 mm = 0.94 min(w, l) inside.
 MAX_END_TO_EDGE = 0.5

@@ -156,3 +156,22 @@ def test_curved_and_straight_creases_are_not_zigzags(seed):
     # a flat simulated sheet: rounding-level angles of both signs with zero errors (exact lines)
     flat = dataclasses.replace(m, turning_angles=np.array([1e-16, -3e-16, 2e-16]), turning_angle_std=np.zeros(3))
     assert not flat.zigzag and flat.to_dict()["curvature_per_mm"] is not None
+
+
+def test_a_wide_interval_of_R_is_named():
+    """The same arc (R = 50 mm, 40 deg) with 0.01 mm and 0.2 mm of point noise: the first's
+    95% interval of R is well within WIDE_R_INTERVAL and no warning names it; the second's
+    reaches beyond it and the warning gives the interval."""
+    from accordion.measure import WIDE_R_INTERVAL
+
+    t = np.linspace(-0.35, 0.35, 200)
+    arc = np.column_stack([50 * np.sin(t), 50 * np.cos(t)])
+    rng = np.random.default_rng(4)
+    for sigma, wide in ((0.01, False), (0.2, True)):
+        m = measure_crease(arc + sigma * rng.standard_normal(arc.shape), correlation_length=2.0)
+        reach = max(m.R_ci95[1] - m.R, m.R - m.R_ci95[0]) / m.R
+        assert (reach > WIDE_R_INTERVAL) == wide
+        named = [x for x in m.warnings if "R is known to" in x]
+        assert bool(named) == wide
+        if wide:
+            assert f"{m.R_ci95[0]:.4g} to {m.R_ci95[1]:.4g}" in named[0]

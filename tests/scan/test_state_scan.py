@@ -158,7 +158,8 @@ def test_analyze_scan_of_a_simulated_state_meets_the_issue_targets(state, tmp_pa
                    "the junctions and the sheet's ends still stray beyond 0.3 mm (benchmarks/results/scan_crease.md, "
                    "2026-12-14, sixteenth session's environment: within 0.3 mm on 8/10 scans of this state, worst "
                    "0.41 mm; 7/10 of the N=7 w=10 state, worst 0.35 mm; 4/9 of the N=9 l=40 w=12 state, worst "
-                   "1.50 mm; 0/10 of N=11 l=30 w=10, worst 1.41 mm; 50 of 82 analysed scans over nine states)")
+                   "1.50 mm; 0/10 of N=11 l=30 w=10, worst 1.41 mm; 50 of 83 analysed scans over nine states, "
+                   "eighteenth session; held-out random scans, benchmarks/results/scan_heldout.md: see there)")
 def test_every_scan_of_a_simulated_state_meets_the_crease_target(state, tmp_path, capsys):
 
     worst = 0.0
