@@ -178,7 +178,7 @@ def report(rows) -> str:
     reasons: dict = {}
     for r in rows:
         if "error" in r:
-            key = re.sub(r"\d+(\.\d+)?", "#", r["error"].split(":")[0])[:80]
+            key = re.sub(r"\d+(\.\d+)?", "#", r["error"].split(":")[0]).replace("(N+#)", "(N+1)")[:80]
             reasons[key] = reasons.get(key, 0) + 1
     if reasons:
         lines += ["", "Refusals (exit 3), by message:", ""]
