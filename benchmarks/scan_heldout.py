@@ -112,6 +112,8 @@ def state_rows(states, done, tmp):
         R_true = measure_crease(densify(sim.crease, 20), N=N, w=w).R
         for j in range(3):
             sp, nz = float(rng.uniform(0.3, 0.6)), float(rng.uniform(0, 0.1))
+            if ("state", k, j) in done:  # the draws above keep the later scans' settings
+                continue
             A = scan_of_state(sim.vertices, sim.faces, sim.rest_vertices, sim.crease, N, w, l, spacing=sp,
                               noise=nz, rng=np.random.default_rng(100 * k + j))
             code, r, dt = analyse(A.vertices, A.faces, N, w, l, tmp)
@@ -195,7 +197,13 @@ def main_(argv=None):
     OUT.mkdir(exist_ok=True)
     path = OUT / "scan_heldout.jsonl"
     rows = [json.loads(x) for x in path.read_text().splitlines()] if args.resume and path.exists() else []
-    done = {("ideal", r["seed"]) if r["kind"] == "ideal" else ("state", r["state"], r["scan"]) for r in rows}
+    done = set()
+    for r in rows:  # a failed simulation's one row stands for its three scans
+        if r["kind"] == "ideal":
+            done.add(("ideal", r["seed"]))
+        else:
+            failed = r.get("error") == "simulation failed"
+            done.update(("state", r["state"], j) for j in ((0, 1, 2) if failed else (r["scan"],)))
     mode = "a" if args.resume else "w"
     with tempfile.TemporaryDirectory() as tmp, path.open(mode) as f:
         for gen in (ideal_rows(range(args.ideal), done, tmp), state_rows(range(args.states), done, tmp)):

@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -76,12 +78,13 @@ SUPPORT_HINT_FRACTION = 0.6
 RETRY_SUPPORT_FRACTIONS = (0.55, 0.45)
 #: The central crease shows a transverse fold at this fraction of its N junctions at least.
 MIN_JUNCTION_FRACTION = 0.5
-#: With the pattern known, a crease whose end lies farther than this fraction of
-#: min(w, l) from the sheet's edge is not the central crease (see :func:`_end_problem`).
-#: Measured (2026-12-14): the accepted creases of `benchmarks/scan_crease.py`'s 150 scans
-#: end within 0.91 mm of the edge (0.11 min(w, l) at most); the transverse crease that a
-#: scan of the simulated N=5 l=70 w=10 state had taken for the central one (R 4.1x the
-#: truth, exit 0) ended 9.4 mm = 0.94 min(w, l) inside.
+#: With the pattern known, a crease whose end lies farther than this fraction of w from
+#: the sheet's edge is not the central crease (see :func:`_end_problem`).  Measured
+#: (2026-12-14): the accepted creases of `benchmarks/scan_crease.py`'s 150 scans end within
+#: 0.91 mm of the edge (0.11 w at most), those of the 187 analysed held-out scans within
+#: 1.52 mm (`benchmarks/scan_heldout.py`); the transverse crease that a scan of the
+#: simulated N=5 l=70 w=10 state had taken for the central one (R 4.1x the truth, exit 0)
+#: ended 9.4 mm = 0.94 w inside.
 MAX_END_TO_EDGE = 0.5
 
 
@@ -235,38 +238,66 @@ def _trace_at_smaller_supports(scan, args, L, validate, first, support_mm, warni
                    f"mm, and tracing again at {' and '.join(tried)} mm found no crease either; "), None
 
 
-def _sheet_edge(vertices, faces, reach):
-    """``distances(ends) -> list of float``: how far (mm) each of the points ``ends`` lies
-    from the sheet's own edge.
+@dataclass(frozen=True)
+class _Edge:
+    """The sheet's own edge, as :func:`_end_distances` measures against it: ``distances(ends)``
+    -> list of float (mm); ``bound`` the reach (mm) beyond which a point cloud's distances are
+    lower bounds, None for a mesh."""
 
-    A mesh (``faces``): the boundary loops at least half as large as the largest (not
-    holes, not the rings removed outliers leave).  A point cloud, or several fused scans
-    whose union has no one edge (``faces`` None): the points within ``reach`` of each end
-    that :func:`scan.trust.cloud_edge` finds on an edge (holes' rims included, so a hole
-    near an end can only make the test pass); ``reach`` when there is none that near, a
-    lower bound.  None for a closed mesh."""
+    distances: Callable
+    bound: float | None = None
+
+
+def _sheet_edge(vertices, faces, reach, min_extent):
+    """``edge_for(crease) -> _Edge | None``: the sheet's own edge around a crease (polyline,
+    mm), or None where it cannot be told.
+
+    A mesh (``faces``): the boundary loops of the crease's own connected piece (a table or a
+    second object scanned with the sheet has edges of its own) at least ``min_extent`` mm
+    across (not holes, not the rings removed outliers leave); None when there is none (a
+    closed surface, or one whose only openings are holes: a sheet scanned from both sides
+    and fused).  A point cloud, or several fused scans whose union has no one edge
+    (``faces`` None): the points within ``reach`` of each end that :func:`scan.trust.cloud_edge`
+    finds on an edge (holes' rims included, so a hole near an end can only make the test
+    pass); ``reach`` when there is none that near, a lower bound.  The mesh's loops and
+    pieces are found once."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
-    from .trust import boundary_mask, cloud_edge
+    from .trust import boundary_loops, cloud_edge
 
     V = np.asarray(vertices, float)
-    if faces is not None and len(faces):
-        b = boundary_mask(V, faces, math.inf)
-        if not b.any():
-            return None  # closed (a sheet scanned from both sides and fused): no edge to test
-        edge = cKDTree(V[b])
-        return lambda ends: [float(d) for d in edge.query(np.asarray(ends, float))[0]]
     tree = cKDTree(V)
+    if faces is None or not len(faces):
 
-    def distances(ends):
-        out = []
-        for e in np.asarray(ends, float):
-            near = np.asarray(tree.query_ball_point(e, reach), np.int64)
-            on = near[cloud_edge(V, tree, near)]
-            out.append(float(np.linalg.norm(V[on] - e, axis=1).min()) if len(on) else float(reach))
-        return out
+        def distances(ends):
+            out = []
+            for e in np.asarray(ends, float):
+                near = np.asarray(tree.query_ball_point(e, reach), np.int64)
+                on = near[cloud_edge(V, tree, near)]
+                out.append(float(np.linalg.norm(V[on] - e, axis=1).min()) if len(on) else float(reach))
+            return out
 
-    return distances
+        return lambda crease: _Edge(distances, float(reach))
+    F = np.asarray(faces, np.int64)
+    bv, loop, ext = boundary_loops(V, F)
+    bv = bv[ext[loop] >= min_extent]
+    if not len(bv):
+        return lambda crease: None
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    _, piece = connected_components(coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(len(V),) * 2),
+                                    directed=False)
+
+    def edge_for(crease):
+        _, near = tree.query(np.asarray(crease, float))
+        on = bv[np.isin(piece[bv], piece[near])]
+        if not len(on):
+            return None
+        edge = cKDTree(V[on])
+        return _Edge(lambda ends: [float(d) for d in edge.query(np.asarray(ends, float))[0]])
+
+    return edge_for
 
 
 def _end_distances(points, edge):
@@ -275,31 +306,27 @@ def _end_distances(points, edge):
     if edge is None:
         return None
     P = np.asarray(points, float)
-    return edge(P[[0, -1]])
+    return edge.distances(P[[0, -1]])
 
 
-def _edge_scale(w, l):
-    """min(w, l), mm (w alone when l is not given): how far inside the sheet a transverse
-    crease meets the central one at the least."""
-    return min(w, l) if l is not None else w
-
-
-def _end_problem(ends, w, l):
+def _end_problem(ends, w, bound=None):
     """Why a crease whose end lies inside the sheet is not the central crease (or None).
 
     The central crease runs from one end of the sheet to the other; a transverse crease
-    traced from the free edge ends where it meets the central crease, at least
-    min(w, l) from the sheet's edge (the first transverse crease is w from the sheet's
-    end; the free edges are l from the central crease).  ``MAX_END_TO_EDGE`` of that
-    separates the two."""
+    traced from the free edge ends where it meets the central crease, at least w from the
+    sheet's edge (the first transverse crease is w from the sheet's end, the free edges l
+    from the central crease, and a half transverse crease, l long, passes the crease-length
+    check only when l >= 0.75 (N+1) w > w).  ``MAX_END_TO_EDGE`` w separates the two.
+    ``bound``: distances at it are lower bounds (a point cloud with no edge point that near)."""
     if ends is None or w is None:
         return None
-    far = _edge_scale(w, l)
     worst = max(ends)
-    if worst > MAX_END_TO_EDGE * far:
-        return (f"the crease found ends {worst:.1f} mm inside the sheet, away from its edge (the central crease "
-                f"runs from one end of the sheet to the other; a transverse crease meets it at least "
-                f"min(w, l) = {far:.3g} mm from the edge): it is probably a transverse crease")
+    if worst > MAX_END_TO_EDGE * w:
+        far = ("at least " if bound is not None and worst >= bound else "") + f"{worst:.1f} mm"
+        return (f"the crease found ends {far} inside the sheet, away from its edge: the central crease runs from "
+                f"one end of the sheet to the other, and a transverse crease meets it at least w = {w:g} mm from "
+                "the edge, so this is probably a transverse crease; check --w-mm, and that the scan holds the "
+                "whole sheet with its edges")
     return None
 
 
@@ -428,18 +455,20 @@ def _handler(args, out) -> dict:
         L = (args.N + 1) * args.w_mm if args.N is not None and args.w_mm is not None else None
         measured = []  # (crease points, their evidence): the points are kept, so `is` is safe
 
-        edge = None
-        if L is not None:
-            # several fused scans: their union's boundary is not the sheet's edge
-            edge = _sheet_edge(scan.vertices, scan.faces if len(args.mesh) == 1 else None,
-                               1.5 * MAX_END_TO_EDGE * _edge_scale(args.w_mm, args.l_mm))
+        # several fused scans: their union's boundary is not the sheet's edge; the sheet's own
+        # edge is at least a quarter of its crease across (a ring's diameter is L / pi)
+        edge_of = (_sheet_edge(scan.vertices, scan.faces if len(args.mesh) == 1 else None,
+                               1.5 * MAX_END_TO_EDGE * args.w_mm, 0.25 * L) if L is not None else None)
+
+        def end_problem(points):
+            edge = edge_of(points)
+            return _end_problem(_end_distances(points, edge), args.w_mm, None if edge is None else edge.bound)
 
         def is_central(ct):
             # the central crease crosses the N transverse creases: its junctions show their folds
             ev = measure_regime(scan.vertices, ct.points, args.N, args.w_mm)
             measured.append((ct.points, ev))
-            return (ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N
-                    and _end_problem(_end_distances(ct.points, edge), args.w_mm, args.l_mm) is None)
+            return ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N and end_problem(ct.points) is None
 
         crease = extract_crease(scan.vertices, tmap.mean, tmap.normal, tmap.support, trusted=trusted,
                                 expected_length=L, validate=is_central if L is not None else None)
@@ -483,9 +512,8 @@ def _handler(args, out) -> dict:
             if note:
                 warnings.append(note)
             _check_junctions(ev, args.N)
-            ends = _end_distances(crease.points, edge)
-            result["crease_end_to_edge_mm"] = ends
-            problem = _end_problem(ends, args.w_mm, args.l_mm)
+            result["crease_end_to_edge_mm"] = _end_distances(crease.points, edge_of(crease.points))
+            problem = end_problem(crease.points)
             if problem:
                 raise AnalysisError(problem)
             result["regime"] = ev["regime"]

@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["boundary_vertices", "boundary_mask", "boundary_distance", "cloud_edge", "max_trusted_support",
-           "trusted_mask", "TRUST_OFFSET", "EDGE_OFFSET"]
+__all__ = ["boundary_vertices", "boundary_loops", "boundary_mask", "boundary_distance", "cloud_edge",
+           "max_trusted_support", "trusted_mask", "TRUST_OFFSET", "EDGE_OFFSET"]
 
 #: Largest tangential centroid offset (in units of the support) of a trusted vertex of a
 #: point cloud: interior vertices of the test patches stay below 0.02, vertices within h
@@ -68,22 +68,22 @@ def boundary_vertices(faces: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def boundary_mask(points: np.ndarray, faces: np.ndarray, min_hole: float = 0.0) -> np.ndarray:
-    """Vertices on the surface's boundary loops, small loops left out.
+def boundary_loops(points: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The surface's boundary loops (edges used by exactly one face), each with its extent.
 
     Parameters
     ----------
     points : (n, 3) float ndarray
     faces : (m, 3) int ndarray
-    min_hole : float
-        Boundary loops whose extent (largest bounding-box side, mm) is below this are
-        left out, unless at least half as large as the largest loop: a removed outlier
-        leaves a one-ring hole that hardly changes the fit.  ``inf`` keeps only the
-        loops at least half as large as the largest (a sheet's own edge).
 
     Returns
     -------
-    (n,) bool ndarray
+    vertices : (k,) int ndarray
+        The boundary vertices.
+    loop : (k,) int ndarray
+        Each one's loop (connected component of the boundary edges), 0 .. n_loops - 1.
+    extent : (n_loops,) float ndarray
+        Each loop's largest bounding-box side, in the points' unit.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -95,22 +95,40 @@ def boundary_mask(points: np.ndarray, faces: np.ndarray, min_hole: float = 0.0) 
     key = E[:, 0] * n + E[:, 1]
     uniq, cnt = np.unique(key, return_counts=True)
     be = uniq[cnt == 1]
-    b = np.zeros(n, bool)
-    if len(be) and min_hole > 0:
-        i, j = be // n, be % n
-        _, lab = connected_components(coo_matrix((np.ones(len(be)), (i, j)), shape=(n, n)), directed=False)
-        bv = np.unique(np.concatenate([i, j]))
-        lb = lab[bv]
-        lo = np.full((lab.max() + 1, 3), np.inf)
-        hi = np.full((lab.max() + 1, 3), -np.inf)
-        np.minimum.at(lo, lb, P[bv])
-        np.maximum.at(hi, lb, P[bv])
-        ext = (hi - lo).max(axis=1)
-        big = (ext >= min_hole) | (ext >= 0.5 * ext.max())
-        b[bv[big[lb]]] = True
-    else:
-        b[be // n] = True
-        b[be % n] = True
+    if not len(be):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+    i, j = be // n, be % n
+    _, lab = connected_components(coo_matrix((np.ones(len(be)), (i, j)), shape=(n, n)), directed=False)
+    bv = np.unique(np.concatenate([i, j]))
+    _, loop = np.unique(lab[bv], return_inverse=True)
+    lo = np.full((loop.max() + 1, 3), np.inf)
+    hi = np.full((loop.max() + 1, 3), -np.inf)
+    np.minimum.at(lo, loop, P[bv])
+    np.maximum.at(hi, loop, P[bv])
+    return bv, loop, (hi - lo).max(axis=1)
+
+
+def boundary_mask(points: np.ndarray, faces: np.ndarray, min_hole: float = 0.0) -> np.ndarray:
+    """Vertices on the surface's boundary loops, small loops left out.
+
+    Parameters
+    ----------
+    points : (n, 3) float ndarray
+    faces : (m, 3) int ndarray
+    min_hole : float
+        Boundary loops whose extent (largest bounding-box side, mm) is below this are
+        left out, unless at least half as large as the largest loop: a removed outlier
+        leaves a one-ring hole that hardly changes the fit.
+
+    Returns
+    -------
+    (n,) bool ndarray
+    """
+    b = np.zeros(len(points), bool)
+    bv, loop, ext = boundary_loops(points, faces)
+    if len(bv):
+        big = (ext >= min_hole) | (ext >= 0.5 * ext.max()) if min_hole > 0 else np.ones(len(ext), bool)
+        b[bv[big[loop]]] = True
     return b
 
 

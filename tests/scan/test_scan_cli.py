@@ -239,39 +239,64 @@ def test_a_crease_ending_inside_the_sheet_is_not_the_central_one(junction, cloud
     traced from the free edge ends where it meets the central one, w or more inside the
     sheet (a scan of the simulated N=5 l=70 w=10 state printed R = 4.1x the truth from a
     half transverse crease before this test, 2026-12-14).  On a mesh the edge is its
-    largest boundary loops; on a point cloud the points whose neighbours lie to one side
-    (noise 0.1 mm here, a quarter of the spacing)."""
+    boundary loops at least a quarter of (N+1) w across; on a point cloud the points whose
+    neighbours lie to one side (noise 0.1 mm here, a quarter of the spacing)."""
     from scan.cli import MAX_END_TO_EDGE, _end_distances, _end_problem, _sheet_edge
     from scan.synthetic import accordion_scan
 
     N, w, l, spacing = 9, 10.0, 30.0, 0.4
     A = accordion_scan(R=60.0, N=N, w=w, l=l, spacing=spacing, noise=0.1 if cloud else 0.0, n_holes=0,
                        outlier_fraction=0.0, pose=False)
-    reach = 1.5 * MAX_END_TO_EDGE * min(w, l)
-    edge = _sheet_edge(A.vertices, None if cloud else A.faces, reach)
+    reach = 1.5 * MAX_END_TO_EDGE * w
+    edge_for = _sheet_edge(A.vertices, None if cloud else A.faces, reach, 0.25 * (N + 1) * w)
     # the true crease's ends are grid points of the edge (the cloud's: its edge points
     # within two spacings, under the noise)
+    edge = edge_for(A.crease)
     ends = _end_distances(A.crease, edge)
     assert max(ends) < (2.0 if cloud else 1e-9 + 1.0) * spacing
-    assert _end_problem(ends, w, l) is None
+    assert _end_problem(ends, w, edge.bound) is None
     # a transverse crease, from the free edge (u = l) to the central crease (u = 0): the
     # generator's grid is s-major, nu points across
     nu = 2 * int(round(l / spacing)) + 1
     i_s = int(round(junction * w / spacing))
     half = A.vertices[i_s * nu + np.arange(nu - 1, nu // 2 - 1, -1)]
+    edge = edge_for(half)
     ends = _end_distances(half, edge)
     assert ends[0] < 2.0 * spacing
     if cloud:  # nothing on the edge within reach of the inner end: reach, a lower bound
-        assert ends[1] == reach
+        assert ends[1] == reach == edge.bound
     else:  # no nearer than the geodesic distance to the sheet's end or its free edges allows
         assert 0.9 * min(w, l) <= ends[1] <= min(junction * w, l) + 1e-9
-    assert ends[1] > MAX_END_TO_EDGE * min(w, l)
-    problem = _end_problem(ends, w, l)
-    assert problem and "transverse crease" in problem
-    assert _end_distances(half, None) is None and _end_problem(None, w, l) is None
-    # a closed mesh (a sheet scanned from both sides and fused) has no edge to test against
+    assert ends[1] > MAX_END_TO_EDGE * w
+    problem = _end_problem(ends, w, edge.bound)
+    assert problem and "transverse crease" in problem and "check --w-mm" in problem
+    assert ("ends at least" in problem) == cloud
+    assert _end_distances(half, None) is None and _end_problem(None, w) is None
+
+
+def test_the_sheet_edge_is_the_crease_s_own_and_large():
+    """A table scanned with the sheet (a separate, larger piece) does not hide the sheet's own
+    edge (before, its loop was taken as the only edge and a correct crease was refused, a
+    reviewer's reproduction, 2026-12-14); a closed surface, or one whose only opening is a
+    small hole, has no edge to test against."""
+    from scan.cli import _end_distances, _sheet_edge
+    from scan.surfaces import grid_faces
+    from scan.synthetic import accordion_scan
+
+    N, w = 9, 10.0
+    A = accordion_scan(R=80.0, N=N, w=w, l=30.0, noise=0.0, n_holes=0, outlier_fraction=0.0, pose=False)
+    x = np.linspace(-120, 120, 301)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    table = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, A.vertices[:, 2].min() - 15.0)])
+    V = np.vstack([A.vertices, table])
+    F = np.vstack([A.faces, grid_faces(301, 301) + len(A.vertices)])
+    edge = _sheet_edge(V, F, 7.5, 0.25 * (N + 1) * w)(A.crease)
+    assert max(_end_distances(A.crease, edge)) < 1e-6
     S = sphere(10.0, 2000)
-    assert _sheet_edge(S.vertices, S.faces, reach) is None
+    assert _sheet_edge(S.vertices, S.faces, 7.5, 1.0)(S.vertices[:5]) is None
+    holed = S.faces[~np.all(S.vertices[S.faces][:, :, 2] > 9.9, axis=1)]  # a cap < 3 mm across removed
+    assert len(holed) < len(S.faces)
+    assert _sheet_edge(S.vertices, holed, 7.5, 25.0)(S.vertices[:5]) is None
 
 
 def test_cloud_edge_finds_the_edge_and_the_holes():

@@ -23,7 +23,9 @@ DATA = Path(__file__).with_name("data")
 def stored_state(name: str) -> SimShape:
     """A simulated state kept as a file (tests/scan/data/state_*.npz: the whole sheet's
     vertices and faces, its flat-sheet positions and central crease, mm), for a regression
-    test whose surface must not move when the simulator does.  Made 2026-12-14 with the code
+    test whose surface must not move when the simulator does.  The N5_l70 file: made
+    2026-12-14 with the code of 95c16fb (the test using it says why).  The two 2026-12-13
+    files: made 2026-12-14 with the code
     of 7d199c4 (`compare.simulation.truth_state(..., "medium", h_mm=w / 1.5)`), the last
     before the saddle search was fixed (docs/sim.md "The saddle search could miss a saddle"):
     its states are stable equilibria (no eigenvalue below the saddle threshold) reached along
@@ -305,19 +307,24 @@ def test_narrow_faces_are_traced_at_a_smaller_support(narrow_state, tmp_path, ca
     assert "try --filter-scale 6.2" in err
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
-def test_a_half_transverse_crease_is_never_measured_as_the_central_one(tmp_path, capsys, seed):
+def test_a_half_transverse_crease_is_never_measured_as_the_central_one(tmp_path, capsys):
     """The simulated N=5 l=70 w=10 Psi0=90 state (regime II, faces 7 w long; stored, made
     2026-12-14 with the code of 95c16fb by `truth_state(..., "medium", h_mm=w / 1.5)`), scanned
-    as `benchmarks/scan_regime.py` does (0.6 mm grid, 0.1 mm noise).  Before the crease's ends
-    were checked against the sheet's edge, seed 2 printed R = 209 mm for 51 mm (exit 0): it
-    had followed the first transverse crease from the free edge to the central one (70 mm, within
-    25% of (N+1) w = 60 mm, with 3 of 5 junction folds where facet ridges cross it).  Now: a
-    wrong crease is refused or another is found; whatever is measured is within 2%."""
-    A, code, r = analyze_state(stored_state("N5_l70_w10_psi90_2026-12-14"), 5, 10.0, 70.0, tmp_path, capsys, seed)
-    assert code in (0, 3)
-    if code == 3:
-        return
-    assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
-    assert np.median(crease_distances(A, r)) < 0.3
-    assert max(r["crease_end_to_edge_mm"]) < 2.0
+    as `benchmarks/scan_regime.py` does (0.6 mm grid, 0.1 mm noise), seeds 1-3.  Before the
+    crease's ends were checked against the sheet's edge, seed 2 printed R = 209 mm for 51 mm
+    (exit 0): it had followed the first transverse crease from the free edge to the central one
+    (70 mm, within 25% of (N+1) w = 60 mm, with 3 of 5 junction folds where facet ridges cross
+    it).  Now a wrong crease is refused or another is found, whatever is measured is within 2%,
+    and at least one scan is measured (seed 1: R +1.4%)."""
+    S = stored_state("N5_l70_w10_psi90_2026-12-14")
+    measured = 0
+    for seed in (1, 2, 3):
+        A, code, r = analyze_state(S, 5, 10.0, 70.0, tmp_path, capsys, seed)
+        assert code in (0, 3)
+        if code == 3:
+            continue
+        measured += 1
+        assert r["R_mm"] == pytest.approx(A.R, rel=0.02)
+        assert np.median(crease_distances(A, r)) < 0.3
+        assert max(r["crease_end_to_edge_mm"]) < 2.0
+    assert measured >= 1
