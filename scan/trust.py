@@ -57,15 +57,21 @@ def boundary_vertices(faces: np.ndarray, n: int) -> np.ndarray:
     -------
     (n,) bool ndarray
     """
+    i, j = _boundary_edges(faces, n)
+    out = np.zeros(n, bool)
+    out[i] = True
+    out[j] = True
+    return out
+
+
+def _boundary_edges(faces: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The two ends (vertex indices) of every edge used by exactly one face."""
     F = np.asarray(faces, np.int64)
     E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
     key = E[:, 0] * n + E[:, 1]
     uniq, cnt = np.unique(key, return_counts=True)
     b = uniq[cnt == 1]
-    out = np.zeros(n, bool)
-    out[b // n] = True
-    out[b % n] = True
-    return out
+    return b // n, b % n
 
 
 def boundary_loops(points: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -90,15 +96,10 @@ def boundary_loops(points: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
 
     P = np.asarray(points, float)
     n = len(P)
-    F = np.asarray(faces, np.int64)
-    E = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-    key = E[:, 0] * n + E[:, 1]
-    uniq, cnt = np.unique(key, return_counts=True)
-    be = uniq[cnt == 1]
-    if not len(be):
+    i, j = _boundary_edges(faces, n)
+    if not len(i):
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-    i, j = be // n, be % n
-    _, lab = connected_components(coo_matrix((np.ones(len(be)), (i, j)), shape=(n, n)), directed=False)
+    _, lab = connected_components(coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n)), directed=False)
     bv = np.unique(np.concatenate([i, j]))
     _, loop = np.unique(lab[bv], return_inverse=True)
     lo = np.full((loop.max() + 1, 3), np.inf)
