@@ -460,15 +460,16 @@ def _handler(args, out) -> dict:
         edge_of = (_sheet_edge(scan.vertices, scan.faces if len(args.mesh) == 1 else None,
                                1.5 * MAX_END_TO_EDGE * args.w_mm, 0.25 * L) if L is not None else None)
 
-        def end_problem(points):
+        def ends_and_problem(points):
             edge = edge_of(points)
-            return _end_problem(_end_distances(points, edge), args.w_mm, None if edge is None else edge.bound)
+            ends = _end_distances(points, edge)
+            return ends, _end_problem(ends, args.w_mm, None if edge is None else edge.bound)
 
         def is_central(ct):
             # the central crease crosses the N transverse creases: its junctions show their folds
             ev = measure_regime(scan.vertices, ct.points, args.N, args.w_mm)
             measured.append((ct.points, ev))
-            return ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N and end_problem(ct.points) is None
+            return ev["n_junction_folds"] >= MIN_JUNCTION_FRACTION * args.N and ends_and_problem(ct.points)[1] is None
 
         crease = extract_crease(scan.vertices, tmap.mean, tmap.normal, tmap.support, trusted=trusted,
                                 expected_length=L, validate=is_central if L is not None else None)
@@ -512,8 +513,7 @@ def _handler(args, out) -> dict:
             if note:
                 warnings.append(note)
             _check_junctions(ev, args.N)
-            result["crease_end_to_edge_mm"] = _end_distances(crease.points, edge_of(crease.points))
-            problem = end_problem(crease.points)
+            result["crease_end_to_edge_mm"], problem = ends_and_problem(crease.points)
             if problem:
                 raise AnalysisError(problem)
             result["regime"] = ev["regime"]
