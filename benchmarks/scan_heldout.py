@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 from scan_crease import analyse  # the same in-process analyze-scan run (benchmarks/ is on the path)
-from scipy.spatial import cKDTree
+from scan_crease import score as crease_score
 
 from accordion.measure import measure_crease
 from accordion.pattern import Pattern
@@ -72,15 +72,11 @@ def state_params(rng) -> tuple:
     return N, round(w, 2), round(l, 2), round(float(rng.uniform(80, 130)), 1)
 
 
-def score(code, r, truth, R_true) -> dict:
-    row = {"exit": code}
-    if code != 0 or r.get("R_mm") is None:
-        row["error"] = r.get("error") or "R null: " + "; ".join(r.get("warnings", []))[:200]
-        return row
-    d = cKDTree(truth).query(np.asarray(r["crease_points"]))[0]
-    row.update(R_rel=r["R_mm"] / R_true - 1, d_median=float(np.median(d)), d_p95=float(np.percentile(d, 95)),
-               d_max=float(d.max()), ends_mm=r.get("crease_end_to_edge_mm"), regime=r.get("regime"),
-               R_ci95=r.get("R_mm_ci95"))
+def score(code, r, truth, R_true, dt) -> dict:
+    """``benchmarks/scan_crease.py``'s scoring of one run, with the regime and R's interval."""
+    row = crease_score(code, r, truth, R_true, dt)
+    if "R_rel" in row:
+        row.update(regime=r.get("regime"), R_ci95=r.get("R_mm_ci95"))
     return row
 
 
@@ -95,7 +91,7 @@ def ideal_rows(seeds, done, tmp):
         R_true = measure_crease(truth, N=p["N"], w=p["w"]).R
         code, r, dt = analyse(A.vertices, A.faces, p["N"], p["w"], p["l"], tmp)
         yield {"kind": "ideal", "seed": k, **p, "R_true": R_true, "n_vertices": len(A.vertices),
-               "seconds": round(dt, 2), **score(code, r, truth, R_true)}
+               **score(code, r, truth, R_true, dt)}
 
 
 def state_rows(states, done, tmp):
@@ -120,7 +116,7 @@ def state_rows(states, done, tmp):
             truth = densify(A.crease, 50)  # in the scan's random pose
             yield {"kind": "state", "state": k, "scan": j, "N": N, "w": w, "l": l, "psi0_deg": psi,
                    "R_true": R_true, "regime_true": sim.summary.get("regime"), "spacing": sp, "noise": nz,
-                   "n_vertices": len(A.vertices), "seconds": round(dt, 2), **score(code, r, truth, R_true)}
+                   "n_vertices": len(A.vertices), **score(code, r, truth, R_true, dt)}
 
 
 def summary(rows) -> dict:
@@ -133,7 +129,7 @@ def summary(rows) -> dict:
                    R_within_2pct=int((E <= 0.02).sum()), d_median=float(np.median([r["d_median"] for r in ok])),
                    d_p95_median=float(np.median([r["d_p95"] for r in ok])), d_max_worst=float(D.max()),
                    d_max_within_03=int((D <= 0.3).sum()),
-                   ends_max=max((max(r["ends_mm"]) for r in ok if r.get("ends_mm")), default=None),
+                   ends_max=max((max(r["end_to_edge_mm"]) for r in ok if r.get("end_to_edge_mm")), default=None),
                    seconds_median=float(np.median([r["seconds"] for r in rows if "seconds" in r])))
     return out
 
