@@ -58,7 +58,8 @@ MAX_GAP = 3.0
 TIE_REL = 1e-9
 #: Smallest bend between the two flanks of a crease cross-section, degrees.
 MIN_FOLD_DEG = 10.0
-#: A flank in a cross-section needs this many points spread over this fraction of the scale
+#: A flank in a cross-section needs this many points spread over this fraction of the scale,
+#: measured along the flank
 #: (near holes and the sheet's ends the slab is cut and the apex gets noisy).
 MIN_FLANK_POINTS = 10
 MIN_FLANK_EXTENT = 0.4
@@ -476,7 +477,11 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     lines = []
     for side in (1, -1):
         m = side * a > a_in
-        if m.sum() < MIN_FLANK_POINTS or np.ptp(a[m]) < MIN_FLANK_EXTENT * rho:
+        # the flank's extent along itself (from the section's centre), not across the fold:
+        # a flank 65 deg below the plane normal to the bisector spans cos 65 = 0.42 of its
+        # length across, and the sections of sharp folds failed (docs/scan_accuracy.md,
+        # "Sharp central folds")
+        if m.sum() < MIN_FLANK_POINTS or np.ptp(np.hypot(a[m], b[m])) < MIN_FLANK_EXTENT * rho:
             return None, math.nan, math.nan, math.nan
         A = np.column_stack([a[m], np.ones(m.sum())])
         y = b[m]

@@ -288,6 +288,42 @@ def test_cross_section_apex_of_a_straight_fold_uses_the_whole_flanks(seed):
     assert abs(apex[2]) < 0.1 and abs(apex[1]) < 0.1
 
 
+@pytest.mark.parametrize("seed", range(5))
+def test_cross_section_apex_of_a_sharp_fold(seed):
+    """Flanks 65 deg below the horizontal (a fold of 130 deg, as simulated states' central
+    creases fold near the sheet's ends): across the fold each flank spans only cos 65 =
+    0.42 of its length, and the flank-extent test, taken across, found no apex on seeds 0,
+    2 and 4 (noise 0.1 mm).  Measured along the flanks: every seed within 0.13 mm."""
+    P = _ridge_slab(lambda u: -np.tan(np.radians(65.0)) * u, 0.1, seed)
+    apex, bend, _, _ = _section_at_origin(P)
+    assert apex is not None and 120.0 < bend < 140.0
+    assert abs(apex[1]) < 0.15 and abs(apex[2]) < 0.15
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_sharp_central_fold_is_traced_end_to_end(tmp_path, capsys, seed):
+    """analyze-scan on an idealised N=5 w=12 l=30 accordion whose flanks are 66 deg below
+    the ridge (spacing 0.5 mm, noise 0.05 mm, holes, outliers, random pose): refused before
+    the flank extent was measured along the flanks (the longest crease found 27.5 / 38.7 mm
+    of (N+1) w = 72 mm: most of its sections found no flank wide enough); now R within 0.5%
+    and every crease point within 0.3 mm (measured: +0.43 / -0.32%, 0.20 / 0.21 mm)."""
+    import json
+
+    import trimesh
+
+    from scan.cli import main
+
+    A = accordion_scan(R=70.0, N=5, w=12.0, l=30.0, spacing=0.5, noise=0.05, flank_deg=66.0, pleat=0.15,
+                       rng=np.random.default_rng(seed))
+    path = tmp_path / "sharp.ply"
+    trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
+    code = main([str(path), "--N", "5", "--w-mm", "12", "--l-mm", "30", "--json", "--quiet"])
+    d = json.loads(capsys.readouterr().out)
+    assert code == 0, d.get("error")
+    assert abs(d["R_mm"] / A.R - 1) < 0.005
+    assert cKDTree(A.crease).query(np.asarray(d["crease_points"]))[0].max() < 0.3
+
+
 @pytest.mark.parametrize("centre_y, has_apex", [(0.0, False), (7.0, True)])
 def test_cross_section_through_a_hole_at_the_apex_gives_no_apex(centre_y, has_apex):
     """A hole of radius 2.5 mm on the ridge leaves the slab no points near the apex; the
