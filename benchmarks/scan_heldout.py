@@ -134,16 +134,24 @@ def summary(rows) -> dict:
     return out
 
 
-def report(rows) -> str:
-    lines = ["# analyze-scan on held-out scans (random parameters)", "",
-             "`python benchmarks/scan_heldout.py` (this file is its output; rows in scan_heldout.jsonl). "
-             "Every scan's pattern and scan settings drawn at random (module docstring), none used to develop "
-             "the tool. Refused: exit 3 (or R null), not scored.", "",
+HELDOUT_PROVENANCE = ("Every scan's pattern and scan settings drawn at random (module docstring), none used "
+                      "to develop the tool until 2026-12-15, when the crease's worst points on 11 of the "
+                      "simulated states were looked into (docs/scan_accuracy.md).")
+
+
+def report(rows, title="analyze-scan on held-out scans (random parameters)",
+           command="python benchmarks/scan_heldout.py", jsonl="scan_heldout.jsonl",
+           provenance=HELDOUT_PROVENANCE) -> str:
+    lines = [f"# {title}", "",
+             f"`{command}` (this file is its output; rows in {jsonl}). {provenance} "
+             "Refused: exit 3 (or R null), not scored.", "",
              "| set | scans | analysed | R median | R p90 | R max | R within 2% | d median | d p95 (median) "
              "| d max (worst) | d max <= 0.3 mm | ends to edge max, mm | s/scan |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, sel in (("idealised", [r for r in rows if r["kind"] == "ideal"]),
                       ("simulated states", [r for r in rows if r["kind"] == "state"])):
+        if not sel:
+            continue
         s = summary(sel)
         if not s.get("analysed"):
             lines.append(f"| {name} | {s['n']} | 0 | - | - | - | - | - | - | - | - | - | - |")
@@ -162,6 +170,8 @@ def report(rows) -> str:
                       f"undecided, {len(st) - same - undecided} another."]
     for name, kind in (("idealised", "ideal"), ("simulated", "state")):
         ci = [r for r in rows if r["kind"] == kind and "R_rel" in r and r.get("R_ci95")]
+        if not any(r["kind"] == kind for r in rows):
+            continue
         inside = sum(r["R_ci95"][0] <= r["R_true"] <= r["R_ci95"][1] for r in ci)
         lines += ["", f"{name}: the true R inside the reported 95% interval (R_mm_ci95) on {inside} of {len(ci)} "
                       "analysed scans."]

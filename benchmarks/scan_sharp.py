@@ -1,8 +1,8 @@
 """analyze-scan on idealised accordions with sharp central folds (flanks 55-70 deg).
 
 ``benchmarks/scan_heldout.py`` draws the central crease's flank angle from 20-50 deg (a
-fold of 40-100 deg); simulated states fold their central crease by up to ~130 deg near
-the sheet's ends (``docs/scan_accuracy.md``, "Sharp folds").  Here every other parameter
+fold of 40-100 deg); a simulated state's central crease was seen folding by up to ~130 deg
+on its end face (``docs/scan_accuracy.md``, "Sharp central folds").  Here every other parameter
 is drawn as there (``scan_heldout.ideal_params``: N, w, l, R, spacing 0.3-0.6 mm, noise
 0-0.1 mm, pleat, arc or polygon, the generator's holes, outliers and pose) from seeds of
 their own, and the flank angle from 55-70 deg (folds of 110-140 deg).  Meshes, and the
@@ -69,6 +69,19 @@ def rows(n, clouds, tmp):
                **score(code, r, truth, R_true, dt)}
 
 
+def sharp_report(rows_, clouds) -> str:
+    """``scan_heldout.report`` of these rows, with this benchmark's title and provenance."""
+    name = "scan_sharp_clouds" if clouds else "scan_sharp"
+    return report(rows_, title=f"analyze-scan on sharp folds (flanks {FLANK_DEG[0]:g}-{FLANK_DEG[1]:g} deg"
+                               f"{', point clouds' if clouds else ''})",
+                  command=f"python benchmarks/scan_sharp.py{' --clouds' if clouds else ''}",
+                  jsonl=f"{name}.jsonl",
+                  provenance="Every scan's pattern and scan settings drawn at random (module docstring); the "
+                             "set was drawn to measure the flank-extent change of 2026-12-15 "
+                             "(docs/scan_accuracy.md, \"Sharp central folds\"), whose cause was found on other "
+                             "scans.")
+
+
 def main_(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=30, help="scans (seeds 0 .. n-1)")
@@ -84,16 +97,7 @@ def main_(argv=None):
             f.flush()
             print(f"sharp {row['seed']}: exit {row['exit']} R {row.get('R_rel')} d_max {row.get('d_max')}",
                   file=sys.stderr, flush=True)
-    text = report(out).replace("# analyze-scan on held-out scans (random parameters)",
-                               f"# analyze-scan on sharp folds (flanks {FLANK_DEG[0]:g}-{FLANK_DEG[1]:g} deg"
-                               f"{', point clouds' if args.clouds else ''})")
-    text = text.replace("`python benchmarks/scan_heldout.py` (this file is its output; rows in scan_heldout.jsonl)",
-                        f"`python benchmarks/scan_sharp.py{' --clouds' if args.clouds else ''}` (this file is its "
-                        f"output; rows in {name}.jsonl)")
-    drawn = "Every scan's pattern and scan settings drawn at random (module docstring)"
-    text = text.replace(f"{drawn}, none used to develop the tool.",
-                        f"{drawn}; the set was made to measure the flank-extent change of 2026-12-15 "
-                        "(docs/scan_accuracy.md, \"Sharp central folds\"), which was found on other scans.")
+    text = sharp_report(out, args.clouds)
     (OUT / f"{name}.md").write_text(text)
     sys.stdout.write(text)
 

@@ -58,9 +58,9 @@ MAX_GAP = 3.0
 TIE_REL = 1e-9
 #: Smallest bend between the two flanks of a crease cross-section, degrees.
 MIN_FOLD_DEG = 10.0
-#: A flank in a cross-section needs this many points spread over this fraction of the scale,
-#: measured along the flank
-#: (near holes and the sheet's ends the slab is cut and the apex gets noisy).
+#: A flank in a cross-section needs this many points, their distances from the section's
+#: centre spread over this fraction of the scale (near holes and the sheet's ends the slab
+#: is cut and the apex gets noisy).
 MIN_FLANK_POINTS = 10
 MIN_FLANK_EXTENT = 0.4
 #: Gaussian width (in supports) of the weight across the predicted path of the trace.
@@ -477,10 +477,11 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     lines = []
     for side in (1, -1):
         m = side * a > a_in
-        # the flank's extent along itself (from the section's centre), not across the fold:
-        # a flank 65 deg below the plane normal to the bisector spans cos 65 = 0.42 of its
-        # length across, and the sections of sharp folds failed (docs/scan_accuracy.md,
-        # "Sharp central folds")
+        # the spread of the flank points' distances from the section's centre, not of their
+        # coordinate across the fold: a flank 65 deg below the plane normal to `up` spans
+        # only cos 65 = 0.42 of its length across, and the sections of sharp folds failed
+        # (docs/scan_accuracy.md, "Sharp central folds", with a defect of this measure:
+        # points off the flank count before the line fit's trimming)
         if m.sum() < MIN_FLANK_POINTS or np.ptp(np.hypot(a[m], b[m])) < MIN_FLANK_EXTENT * rho:
             return None, math.nan, math.nan, math.nan
         A = np.column_stack([a[m], np.ones(m.sum())])
