@@ -70,8 +70,10 @@ IDEAL = [
 
 
 def analyse(V, F, N, w, l, tmp):
+    """analyze-scan in-process on the vertices V and faces F (None: a point cloud), exported
+    to a PLY in ``tmp``: (exit code, JSON result, seconds)."""
     path = Path(tmp) / "scan.ply"
-    trimesh.Trimesh(V, F, process=False).export(path)
+    (trimesh.PointCloud(V) if F is None else trimesh.Trimesh(V, F, process=False)).export(path)
     buf, err = io.StringIO(), io.StringIO()
     t = time.perf_counter()
     with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):

@@ -22,7 +22,6 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import trimesh
 from scan_crease import analyse  # benchmarks/ is on the path
 from scan_heldout import ideal_params, report, score
 
@@ -35,24 +34,6 @@ SHARP_SEED = 30_000
 FLANK_DEG = (55.0, 70.0)
 
 
-def _analyse_cloud(V, N, w, l, tmp):
-    """analyze-scan on the vertices alone, as a point cloud (scan_crease.analyse's mesh
-    export with no faces)."""
-    import contextlib
-    import io
-    import time
-
-    from scan.cli import main
-
-    path = Path(tmp) / "cloud.ply"
-    trimesh.PointCloud(V).export(path)
-    buf, err = io.StringIO(), io.StringIO()
-    t = time.perf_counter()
-    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(err):
-        code = main([str(path), "--N", str(N), "--w-mm", str(w), "--l-mm", str(l), "--json", "--quiet"])
-    return code, json.loads(buf.getvalue()), time.perf_counter() - t
-
-
 def rows(n, clouds, tmp):
     for k in range(n):
         rng = np.random.default_rng(SHARP_SEED + k)
@@ -61,10 +42,7 @@ def rows(n, clouds, tmp):
         A = accordion_scan(**p, rng=rng)
         truth = densify(A.crease, 5) if p["polygonal"] else A.crease
         R_true = measure_crease(truth, N=p["N"], w=p["w"]).R
-        if clouds:
-            code, r, dt = _analyse_cloud(A.vertices, p["N"], p["w"], p["l"], tmp)
-        else:
-            code, r, dt = analyse(A.vertices, A.faces, p["N"], p["w"], p["l"], tmp)
+        code, r, dt = analyse(A.vertices, None if clouds else A.faces, p["N"], p["w"], p["l"], tmp)
         yield {"kind": "ideal", "seed": k, **p, "R_true": R_true, "n_vertices": len(A.vertices),
                **score(code, r, truth, R_true, dt)}
 
