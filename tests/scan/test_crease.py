@@ -289,15 +289,18 @@ def test_cross_section_apex_of_a_straight_fold_uses_the_whole_flanks(seed):
 
 
 @pytest.mark.parametrize("seed", range(5))
-def test_cross_section_apex_of_a_sharp_fold(seed):
-    """Flanks 65 deg below the horizontal (a fold of 130 deg, as simulated states' central
-    creases fold near the sheet's ends): across the fold each flank spans only cos 65 =
-    0.42 of its length, and the flank-extent test, taken across, found no apex on seeds 0,
-    2 and 4 (noise 0.1 mm).  Measured along the flanks: every seed within 0.13 mm."""
-    P = _ridge_slab(lambda u: -np.tan(np.radians(65.0)) * u, 0.1, seed)
+@pytest.mark.parametrize("flank_deg, tol", [(65.0, 0.15), (70.0, 0.4)])
+def test_cross_section_apex_of_a_sharp_fold(seed, flank_deg, tol):
+    """Flanks 65 and 70 deg below the horizontal (folds of 130 and 140 deg; a simulated
+    state's central crease folded by 127 deg on its end face): across the fold each flank
+    spans only cos 65 = 0.42 (0.34) of its length, and the flank-extent test, taken across,
+    found no apex on seeds 0, 2 and 4 at 65 deg and on none at 70 (noise 0.1 mm).  Measured
+    with the distances from the section's centre: every seed within 0.13 mm at 65 deg and
+    0.35 mm at 70 (the steeper the flank, the more the noise moves the apex across)."""
+    P = _ridge_slab(lambda u: -np.tan(np.radians(flank_deg)) * u, 0.1, seed)
     apex, bend, _, _ = _section_at_origin(P)
-    assert apex is not None and 120.0 < bend < 140.0
-    assert abs(apex[1]) < 0.15 and abs(apex[2]) < 0.15
+    assert apex is not None and abs(bend - (180.0 - 2.0 * (90.0 - flank_deg))) < 10.0
+    assert abs(apex[1]) < tol and abs(apex[2]) < tol
 
 
 @pytest.mark.parametrize("seed", [2, 3])
