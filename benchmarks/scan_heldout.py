@@ -169,9 +169,9 @@ def report(rows, title="analyze-scan on held-out scans (random parameters)",
         lines += ["", f"Regime on the analysed scans of simulated states: {same} the simulation's, {undecided} "
                       f"undecided, {len(st) - same - undecided} another."]
     for name, kind in (("idealised", "ideal"), ("simulated", "state")):
-        ci = [r for r in rows if r["kind"] == kind and "R_rel" in r and r.get("R_ci95")]
         if not any(r["kind"] == kind for r in rows):
             continue
+        ci = [r for r in rows if r["kind"] == kind and "R_rel" in r and r.get("R_ci95")]
         inside = sum(r["R_ci95"][0] <= r["R_true"] <= r["R_ci95"][1] for r in ci)
         lines += ["", f"{name}: the true R inside the reported 95% interval (R_mm_ci95) on {inside} of {len(ci)} "
                       "analysed scans."]

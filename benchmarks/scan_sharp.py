@@ -47,13 +47,17 @@ def rows(n, clouds, tmp):
                **score(code, r, truth, R_true, dt)}
 
 
+def _name(clouds) -> str:
+    """The results' file name (no suffix)."""
+    return "scan_sharp_clouds" if clouds else "scan_sharp"
+
+
 def sharp_report(rows_, clouds) -> str:
     """``scan_heldout.report`` of these rows, with this benchmark's title and provenance."""
-    name = "scan_sharp_clouds" if clouds else "scan_sharp"
     return report(rows_, title=f"analyze-scan on sharp folds (flanks {FLANK_DEG[0]:g}-{FLANK_DEG[1]:g} deg"
                                f"{', point clouds' if clouds else ''})",
                   command=f"python benchmarks/scan_sharp.py{' --clouds' if clouds else ''}",
-                  jsonl=f"{name}.jsonl",
+                  jsonl=f"{_name(clouds)}.jsonl",
                   provenance="Every scan's pattern and scan settings drawn at random (module docstring); the "
                              "set was drawn to measure the flank-extent change of 2026-12-15 "
                              "(docs/scan_accuracy.md, \"Sharp central folds\"), whose cause was found on other "
@@ -66,7 +70,7 @@ def main_(argv=None):
     ap.add_argument("--clouds", action="store_true", help="the same scans as point clouds")
     args = ap.parse_args(argv)
     OUT.mkdir(exist_ok=True)
-    name = "scan_sharp_clouds" if args.clouds else "scan_sharp"
+    name = _name(args.clouds)
     out = []
     with tempfile.TemporaryDirectory() as tmp, (OUT / f"{name}.jsonl").open("w") as f:
         for row in rows(args.n, args.clouds, tmp):
