@@ -477,12 +477,7 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
     lines = []
     for side in (1, -1):
         m = side * a > a_in
-        # the spread of the flank points' distances from the section's centre, not of their
-        # coordinate across the fold: a flank 65 deg below the plane normal to `up` spans
-        # only cos 65 = 0.42 of its length across, and the sections of sharp folds failed
-        # (docs/scan_accuracy.md, "Sharp central folds", with a defect of this measure:
-        # points off the flank count before the line fit's trimming)
-        if m.sum() < MIN_FLANK_POINTS or np.ptp(np.hypot(a[m], b[m])) < MIN_FLANK_EXTENT * rho:
+        if m.sum() < MIN_FLANK_POINTS:
             return None, math.nan, math.nan, math.nan
         A = np.column_stack([a[m], np.ones(m.sum())])
         y = b[m]
@@ -493,6 +488,15 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
         if keep.sum() >= 6:
             coef = np.linalg.lstsq(A[keep], y[keep], rcond=None)[0]
             r = y[keep] - A[keep] @ coef
+        else:
+            keep = np.ones(m.sum(), bool)
+        # the flank's extent along its fitted line, over the points the fit kept: across the
+        # fold a flank 65 deg below the plane normal to `up` spans only cos 65 = 0.42 of its
+        # length (the sections of sharp folds failed), and the distances from the section's
+        # centre, used next, counted points off the flank (one outlier spike, another layer
+        # below): docs/scan_accuracy.md, "Sharp central folds"
+        if np.ptp(A[keep, 0]) * math.hypot(1.0, coef[0]) < MIN_FLANK_EXTENT * rho:
+            return None, math.nan, math.nan, math.nan
         lines.append((coef, float(np.sqrt(np.mean(r * r)))))
     (mr, cr), rr = lines[0]
     (ml, cl), rl = lines[1]

@@ -303,6 +303,24 @@ def test_cross_section_apex_of_a_sharp_fold(seed, flank_deg, tol):
     assert abs(apex[1]) < tol and abs(apex[2]) < tol
 
 
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("depth", [3.0, 5.0])
+def test_cross_section_of_a_cut_flank_with_one_outlier_gives_no_apex(seed, depth):
+    """A 40 deg fold (flanks 20 deg below the horizontal) whose one flank is cut 2.5 mm from
+    the apex: too short for a flank (under 0.4 supports along it), no apex.  One outlier
+    spike 3 or 5 mm below that flank must not make it long enough: with the extent taken
+    over every flank point's distance from the section's centre, before the line fit's
+    trimming, the section was accepted on every seed (apex 0.04-0.21 mm across, bend
+    27-55 deg; the review's case).  The extent is now that of the points the fit kept,
+    along the fitted line."""
+    slope = np.tan(np.radians(20.0))
+    P = _ridge_slab(lambda u: -slope * u, 0.05, seed)
+    P = P[P[:, 1] < 2.5]
+    assert _section_at_origin(P)[0] is None
+    P = np.vstack([P, [[0.0, 2.0, -2.0 * slope - depth]]])
+    assert _section_at_origin(P)[0] is None
+
+
 @pytest.mark.parametrize("seed", [2, 3])
 def test_sharp_central_fold_is_traced_end_to_end(tmp_path, capsys, seed):
     """analyze-scan on an idealised N=5 w=12 l=30 accordion whose flanks are 66 deg below
