@@ -265,21 +265,24 @@ def _knn(P, k, workers=-1):
     return d[:, 1:], i[:, 1:]
 
 
-def _plane_residuals(P, idx, chunk=200_000):
+def _plane_residuals(P, idx, chunk=200_000, variation=False):
     """Distance of each point to the PCA plane of its neighbours (itself excluded), and
-    the plane normal."""
+    the plane normal; with ``variation``, also the neighbourhood's surface variation
+    l0 / (l0 + l1 + l2) of its covariance's eigenvalues (Pauly et al. 2002; 0 on a plane)."""
     res = np.empty(len(P))
     nrm = np.empty((len(P), 3))
+    var = np.empty(len(P))
     for s in range(0, len(P), chunk):
         Q = P[idx[s:s + chunk]]
         c = Q.mean(axis=1)
         X = Q - c[:, None, :]
         C = np.einsum("nki,nkj->nij", X, X)
-        _, vec = np.linalg.eigh(C)
+        ev, vec = np.linalg.eigh(C)
         n = vec[:, :, 0]
         nrm[s:s + chunk] = n
         res[s:s + chunk] = np.abs(np.einsum("ij,ij->i", P[s:s + chunk] - c, n))
-    return res, nrm
+        var[s:s + chunk] = ev[:, 0] / np.maximum(ev.sum(axis=1), 1e-300)
+    return (res, nrm, var) if variation else (res, nrm)
 
 
 def _robust_high(x, z, floor):
@@ -289,21 +292,157 @@ def _robust_high(x, z, floor):
     return x > max(med + z * mad, floor)
 
 
+#: Orientation across folds (:func:`orient_normals`): neighbours' normal lines closer than
+#: this angle are oriented alike (Hoppe's rule); further apart, by the chord between them
+#: when both normals have at least ``ORIENT_CHORD_MIN`` of it (a fold's two flanks).
+ORIENT_DOT_DEG = 25.0
+ORIENT_CHORD_MIN = 0.25
+#: ... and pairs with parallel normals whose chord has more than this of both are two layers.
+ORIENT_LAYER_CHORD = 0.5
+#: A neighbourhood's surface variation l0 / (l0 + l1 + l2) (Pauly et al. 2002) at which its
+#: PCA normal is given no weight in the propagation (an apex, where the neighbours lie on two
+#: flanks and the normal can lie across the fold); 0 for a plane.
+ORIENT_VARIATION_MAX = 0.05
+#: Points next to such apexes are joined to this many of their nearest like points, across
+#: the apex the k-NN graph does not bridge.
+ORIENT_BRIDGE_K = 48
+#: ... within this many times the median distance of a point's k-th neighbour (a bridge
+#: 5-7 mm long joined the two layers of a tight pleat).
+ORIENT_BRIDGE_REACH = 3.0
+#: The least weight of an edge's confidence where both its ends are unreliable.
+ORIENT_TRUST_FLOOR = 0.1
+_APEX_MEAN = True
+
+
+def _orient_rule(P, N, i, j):
+    """Whether the normal of j is to be flipped against that of i, and the confidence of the
+    decision, for the pairs (i, j)."""
+    d = P[j] - P[i]
+    d /= np.linalg.norm(d, axis=1)[:, None] + 1e-300
+    ndot = np.einsum("ij,ij->i", N[i], N[j])
+    a = np.einsum("ij,ij->i", N[i], d)
+    b = np.einsum("ij,ij->i", N[j], d)
+    c_chord = np.minimum(np.abs(a), np.abs(b))
+    close = np.abs(ndot) >= math.cos(math.radians(ORIENT_DOT_DEG))
+    chord = ~close & (c_chord > ORIENT_CHORD_MIN)
+    # across a fold the outward normals lean apart along the chord: n_i.d and n_j.d of
+    # opposite signs (on a circle n_i.d = -n_j.d); the same sign means one is flipped
+    flip = np.where(chord, a * b > 0, ndot < 0)
+    # parallel normals with a chord far out of both tangent planes: two layers of the sheet
+    # facing each other (a tight pleat), not neighbours on the surface - no evidence
+    layers = close & (c_chord > ORIENT_LAYER_CHORD)
+    conf = np.where(chord, c_chord, np.where(close & ~layers, np.abs(ndot), 0.0))
+    return flip, conf
+
+
+def orient_normals(P: np.ndarray, N: np.ndarray, idx: np.ndarray, variation: np.ndarray) -> tuple:
+    """Consistent orientation of unoriented normals, across sharp folds too.
+
+    Hoppe et al. (1992) propagate the orientation along a minimum spanning tree of the k-NN
+    graph weighted by 1 - |n_i.n_j|, flipping n_j where n_i.n_j < 0; across a fold of more
+    than 90 deg (two flanks 65 deg below their ridge: outward normals 130 deg apart) that
+    rule flips one flank (open3d's ``orient_normals_consistent_tangent_plane``: half of a
+    sheet folded so, docs/scan_accuracy.md).  Here a pair whose normal lines differ by more
+    than ``ORIENT_DOT_DEG`` is decided by the chord d between the points instead (the chord
+    enters the rule for sharp features in the spirit of König and Gumhold 2009, "Consistent
+    propagation of normal orientations in point clouds", VMV): correctly oriented, n_i.d
+    and n_j.d have opposite signs (on a circle n_i.d = -n_j.d).  Each edge's confidence
+    (|n_i.n_j|, or the smaller |n.d| / |d|; none for parallel normals whose chord leaves both
+    tangent planes, two layers side by side) is scaled by both ends' PCA reliability (1 -
+    variation / ``ORIENT_VARIATION_MAX``, floored at ``ORIENT_TRUST_FLOOR``), so the tree
+    avoids the apexes, whose PCA normals can lie across the fold; points beside an apex are
+    joined to their ``ORIENT_BRIDGE_K`` nearest like points within ``ORIENT_BRIDGE_REACH``
+    neighbour distances to cross it.  The unreliable points' normals are then replaced by
+    the mean of their reliable neighbours' (at an apex the flanks' bisector, as a mesh's
+    vertex normal there).  Each connected piece gets its own tree; the caller fixes the
+    global sign.  Measured (tests/scan/test_scan_io.py, docs/scan_accuracy.md): straight
+    folds with flanks 65-70 deg, spacing 0.3-0.6 mm, noise 0-0.1 mm: at least 99.3% of the
+    points beyond 2.5 spacings from the ridge on one side (open3d: 49-51%); 75 deg mixed,
+    80 deg fails.
+
+    Parameters
+    ----------
+    P : (n, 3) float ndarray, mm
+    N : (n, 3) float ndarray
+        Unit normals, any signs.
+    idx : (n, k) int ndarray
+        Each point's k nearest neighbours (itself excluded).
+    variation : (n,) float ndarray
+        The surface variation of each point's neighbourhood (:func:`_plane_residuals`).
+
+    Returns
+    -------
+    oriented : (n, 3) float ndarray
+        N with some rows negated, the unreliable points' replaced as above.
+    piece : (n,) int ndarray
+        The connected piece of each point (its orientation is relative to the piece's).
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
+    from scipy.spatial import cKDTree
+
+    n, k = idx.shape
+    q = np.clip(1.0 - variation / ORIENT_VARIATION_MAX, 0.0, 1.0)
+    good = q >= 0.5
+    i, j = np.repeat(np.arange(n), k), idx.ravel()
+    front = np.flatnonzero(good & np.any(~good[idx], axis=1))
+    if len(front) > 1:
+        kk = min(ORIENT_BRIDGE_K, len(front))
+        reach = ORIENT_BRIDGE_REACH * float(np.median(np.linalg.norm(P[idx[:, -1]] - P, axis=1)))
+        dist, bi = cKDTree(P[front]).query(P[front], k=kk, distance_upper_bound=reach)
+        near = np.isfinite(dist)
+        i = np.concatenate([i, np.repeat(front, kk)[near.ravel()]])
+        j = np.concatenate([j, front[bi[near]]])
+    key = np.unique(np.minimum(i, j).astype(np.int64) * n + np.maximum(i, j))
+    key = key[key // n != key % n]
+    i, j = key // n, key % n
+    _, conf = _orient_rule(P, N, i, j)
+    # where both ends are unreliable the tree still prefers the likelier pairs (a tight pleat
+    # is unreliable throughout), after every reliable one
+    trust = ORIENT_TRUST_FLOOR + (1.0 - ORIENT_TRUST_FLOOR) * q[i] * q[j]
+    T = minimum_spanning_tree(sp.csr_matrix((1.0 - conf * trust + 1e-6, (i, j)), shape=(n, n)))
+    _, label = connected_components(T, directed=False)
+    parent = np.arange(n)
+    first = np.unique(label, return_index=True)[1]
+    for root in first:
+        order, pred = breadth_first_order(T, int(root), directed=False)
+        parent[order[1:]] = pred[order[1:]]
+    flip = np.zeros(n, bool)
+    v = np.flatnonzero(parent != np.arange(n))
+    flip[v] = _orient_rule(P, N, parent[v], v)[0]
+    # parity of the flips along each point's path to its root, by pointer jumping
+    up = parent.copy()
+    for _ in range(max(1, math.ceil(math.log2(max(n, 2)))) + 1):
+        flip ^= flip[up]
+        up = up[up]
+    out = np.where(flip[:, None], -N, N)
+    # an apex's PCA normal can lie across the fold: the mean of its reliable neighbours'
+    # oriented normals instead (the flanks' bisector, as a mesh's vertex normal there)
+    bad = np.flatnonzero(~good)
+    m = (out[idx[bad]] * good[idx[bad]][:, :, None]).sum(axis=1)
+    norm = np.linalg.norm(m, axis=1)
+    ok = norm > 1e-12
+    out[bad[ok]] = m[ok] / norm[ok, None]
+    return out, label
+
+
 def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
     """Unit PCA normals of a point cloud, oriented consistently.
 
-    Orientation propagates over a k-NN graph (Hoppe et al. 1992, open3d's
-    ``orient_normals_consistent_tangent_plane``); the global sign makes the normals point
-    away from the cloud's centroid on the whole (outward on a closed or cap-like surface,
-    so that a sphere reads H = +1/R), which does not depend on the scan's pose.  Where
-    that is undecided (a nearly flat sheet: sum of n.(p - centroid) below 1% of its sum
-    of magnitudes) the normals point along the cloud's thinnest principal axis, signed
-    so that its largest component is positive.
+    Orientation propagates over the k-NN graph (:func:`orient_normals`: Hoppe et al.
+    1992's spanning tree, with a chord rule across sharp folds); the global sign makes the
+    normals point away from the cloud's centroid on the whole (outward on a closed or
+    cap-like surface, so that a sphere reads H = +1/R), which does not depend on the scan's
+    pose.  Where that is undecided (a nearly flat sheet: sum of n.(p - centroid) below 1% of
+    its sum of magnitudes) the normals point along the cloud's thinnest principal axis,
+    signed so that its largest component is positive.  Each piece the k-NN graph leaves
+    apart gets that global rule on its own.
 
     Until 2026-12-13 the sign followed the thinnest principal axis alone, whose SVD sign
     is arbitrary: the same sphere or dome came out H > 0 or H < 0 with the pose (outside
-    check), and an exactly planar cloud crashed open3d's orientation (Qhull precision
-    error); a planar cloud's normals are now oriented along that axis directly.
+    check).  Until 2026-12-15 the propagation was open3d's
+    ``orient_normals_consistent_tangent_plane``, which flipped one flank of folds sharper
+    than 90 deg (half the sheet) and crashed on exactly planar clouds (Qhull).
 
     Parameters
     ----------
@@ -315,27 +454,23 @@ def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
     -------
     (n, 3) float ndarray
     """
-    import open3d as o3d
-
     P = np.asarray(points, float)
     _, idx = _knn(P, k)
-    _, nrm = _plane_residuals(P, idx)
+    _, nrm, variation = _plane_residuals(P, idx, variation=True)
     c = P - P.mean(axis=0)
     axis = np.linalg.svd(c[:: max(1, len(P) // 20000)], full_matrices=False)[2][-1]
     axis = axis if axis[np.argmax(np.abs(axis))] > 0 else -axis
-    # centred: open3d's orientation split a sphere 50-100 mm from the origin into two
-    # oppositely oriented halves (4000 points, R = 20 mm; fine at the origin)
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(c))
-    pc.normals = o3d.utility.Vector3dVector(nrm)
-    try:
-        pc.orient_normals_consistent_tangent_plane(k)
-        N = np.asarray(pc.normals).copy()
-    except RuntimeError:  # Qhull fails on an exactly planar cloud: one plane, one normal
-        N = nrm * np.where(nrm @ axis < 0, -1.0, 1.0)[:, None]
+    N, piece = orient_normals(c, nrm, idx, variation)
     radial = np.einsum("ij,ij->i", N, c)
-    if abs(radial.sum()) > 0.01 * np.abs(radial).sum():
-        return N if radial.sum() > 0 else -N
-    return N if np.sum(N @ axis) >= 0 else -N
+    for p_ in np.unique(piece):
+        m = piece == p_
+        r = radial[m]
+        if abs(r.sum()) > 0.01 * np.abs(r).sum():
+            s = 1.0 if r.sum() > 0 else -1.0
+        else:
+            s = 1.0 if np.sum(N[m] @ axis) >= 0 else -1.0
+        N[m] *= s
+    return N
 
 
 def clean_scan(raw: RawScan, *, outlier_z: float = OUTLIER_Z, outlier_k: int = OUTLIER_K,

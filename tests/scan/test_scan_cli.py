@@ -120,6 +120,27 @@ def test_point_cloud_accordion(tmp_path, capsys):
     assert cKDTree(A.crease).query(np.array(d["crease_points"]))[0].max() < 0.3
 
 
+@pytest.mark.parametrize("seed", [2, 3])
+def test_point_cloud_of_a_sharp_fold(tmp_path, capsys, seed):
+    """The sharp-fold accordion of tests/scan/test_crease.py (N=5 w=12 l=30, flanks 66 deg
+    below the ridge: a fold of 132 deg) as a point cloud.  Refused on both seeds while the
+    normals were oriented by open3d's propagation ("no trustworthy central crease: the
+    ridges found are not folds (largest median bend -35.9 / -34.9 deg)": half the sheet's
+    normals flipped across the fold); with the chord rule (scan.io.orient_normals) R within
+    2% and every crease point within 0.3 mm (measured: +0.53 / -0.33%, 0.21 / 0.24 mm)."""
+    from scan.synthetic import accordion_scan
+
+    A = accordion_scan(R=70.0, N=5, w=12.0, l=30.0, spacing=0.5, noise=0.05, flank_deg=66.0, pleat=0.15,
+                       rng=np.random.default_rng(seed))
+    p = tmp_path / "sharp_cloud.ply"
+    trimesh.PointCloud(A.vertices).export(p)
+    code, stdout, err = _run([str(p), "--json", "--N", "5", "--w-mm", "12", "--l-mm", "30"], capsys)
+    assert code == 0, err
+    d = json.loads(stdout)
+    assert abs(d["R_mm"] / A.R - 1) < 0.02
+    assert cKDTree(A.crease).query(np.array(d["crease_points"]))[0].max() < 0.3
+
+
 def _accordion_polyline(N, w, turn_deg, end_turn_deg, per_face=30):
     """Central crease of N + 1 straight faces of length w (mm) in a plane, turning by
     turn_deg at the inner junctions and by end_turn_deg at the first and last, as a

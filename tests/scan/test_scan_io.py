@@ -170,3 +170,26 @@ def test_a_directory_is_named_as_one(tmp_path):
     d.mkdir()
     with pytest.raises(ScanFormatError, match="directory"):
         load_scan(d)
+
+
+@pytest.mark.parametrize("flank_deg", [65.0, 70.0])
+@pytest.mark.parametrize("spacing, noise", [(0.3, 0.0), (0.3, 0.1), (0.6, 0.1)])
+def test_point_cloud_normals_keep_one_side_across_a_sharp_fold(flank_deg, spacing, noise):
+    """A straight fold whose flanks fall 65 or 70 deg from the ridge (folds of 130 and 140
+    deg, the outward normals 130-140 deg apart), as a point cloud: every normal more than
+    2.5 spacings from the ridge on the same side of the sheet.  open3d's propagation
+    (Hoppe's rule, used until 2026-12-15) flipped one flank in every case (49-51% of the
+    points on the other side); measured with the chord rule: at least 99.3%."""
+    from scan.io import estimate_normals
+
+    rng = np.random.default_rng(int(flank_deg) + int(100 * spacing))
+    x, u = np.meshgrid(np.arange(-20.0, 20.0, spacing), np.arange(-15.0, 15.0, spacing), indexing="ij")
+    x, u = x.ravel(), u.ravel()
+    f = np.radians(flank_deg)
+    P = np.column_stack([x, u * np.cos(f), -np.abs(u) * np.sin(f)]) + rng.normal(0.0, noise, (len(x), 3))
+    up = np.where((u > 0)[:, None], [0.0, np.sin(f), np.cos(f)], [0.0, -np.sin(f), np.cos(f)])
+    Q = _rotation(rng)
+    N = estimate_normals(P @ Q.T) @ Q  # posed: the rule does not lean on the axes
+    far = np.abs(u) > 2.5 * spacing
+    same = np.einsum("ij,ij->i", N, up)[far] > 0
+    assert max(same.mean(), 1.0 - same.mean()) > 0.99
