@@ -303,6 +303,11 @@ ORIENT_LAYER_CHORD = 0.5
 #: PCA normal is given no weight in the propagation (an apex, where the neighbours lie on two
 #: flanks and the normal can lie across the fold); 0 for a plane.
 ORIENT_VARIATION_MAX = 0.05
+#: ... or this many times the cloud's median variation, where noise raises it on flat parts.
+ORIENT_VARIATION_NOISE = 4.0
+#: An unreliable point's normal is replaced by its reliable neighbours' mean only where the
+#: two differ by more than this, degrees.
+ORIENT_APEX_DEG = 45.0
 #: Points next to such apexes are joined to this many of their nearest like points, across
 #: the apex the k-NN graph does not bridge.
 ORIENT_BRIDGE_K = 48
@@ -315,8 +320,8 @@ _APEX_MEAN = True
 
 
 def _orient_rule(P, N, i, j):
-    """Whether the normal of j is to be flipped against that of i, and the confidence of the
-    decision, for the pairs (i, j)."""
+    """Whether the normal of j is to be flipped against that of i, the confidence of the
+    decision, and whether the chord decided it, for the pairs (i, j)."""
     d = P[j] - P[i]
     d /= np.linalg.norm(d, axis=1)[:, None] + 1e-300
     ndot = np.einsum("ij,ij->i", N[i], N[j])
@@ -332,7 +337,7 @@ def _orient_rule(P, N, i, j):
     # facing each other (a tight pleat), not neighbours on the surface - no evidence
     layers = close & (c_chord > ORIENT_LAYER_CHORD)
     conf = np.where(chord, c_chord, np.where(close & ~layers, np.abs(ndot), 0.0))
-    return flip, conf
+    return flip, conf, chord
 
 
 def orient_normals(P: np.ndarray, N: np.ndarray, idx: np.ndarray, variation: np.ndarray) -> tuple:
@@ -346,19 +351,26 @@ def orient_normals(P: np.ndarray, N: np.ndarray, idx: np.ndarray, variation: np.
     than ``ORIENT_DOT_DEG`` is decided by the chord d between the points instead (the chord
     enters the rule for sharp features in the spirit of König and Gumhold 2009, "Consistent
     propagation of normal orientations in point clouds", VMV): correctly oriented, n_i.d
-    and n_j.d have opposite signs (on a circle n_i.d = -n_j.d).  Each edge's confidence
-    (|n_i.n_j|, or the smaller |n.d| / |d|; none for parallel normals whose chord leaves both
-    tangent planes, two layers side by side) is scaled by both ends' PCA reliability (1 -
-    variation / ``ORIENT_VARIATION_MAX``, floored at ``ORIENT_TRUST_FLOOR``), so the tree
-    avoids the apexes, whose PCA normals can lie across the fold; points beside an apex are
-    joined to their ``ORIENT_BRIDGE_K`` nearest like points within ``ORIENT_BRIDGE_REACH``
-    neighbour distances to cross it.  The unreliable points' normals are then replaced by
-    the mean of their reliable neighbours' (at an apex the flanks' bisector, as a mesh's
-    vertex normal there).  Each connected piece gets its own tree; the caller fixes the
-    global sign.  Measured (tests/scan/test_scan_io.py, docs/scan_accuracy.md): straight
-    folds with flanks 65-70 deg, spacing 0.3-0.6 mm, noise 0-0.1 mm: at least 99.3% of the
-    points beyond 2.5 spacings from the ridge on one side (open3d: 49-51%); 75 deg mixed,
-    80 deg fails.
+    and n_j.d have opposite signs (on a circle n_i.d = -n_j.d), where both have at least
+    ``ORIENT_CHORD_MIN`` of it; a pair between the two (lines more than 25 deg apart, a chord
+    in a tangent plane) is decided by Hoppe's rule with no confidence, and parallel normals
+    whose chord leaves both tangent planes (two layers side by side) give none either.  Each
+    edge's confidence (|n_i.n_j| or the smaller |n.d| / |d|) is scaled by both ends' PCA
+    reliability (1 - variation / scale, floored at ``ORIENT_TRUST_FLOOR``; the scale
+    ``ORIENT_VARIATION_MAX`` or ``ORIENT_VARIATION_NOISE`` times the cloud's median, so that
+    noise does not make a flat sheet unreliable), so the tree avoids the apexes, whose PCA
+    normals can lie across the fold.  Reliable points beside unreliable ones are joined to
+    their ``ORIENT_BRIDGE_K`` nearest such points within ``ORIENT_BRIDGE_REACH`` neighbour
+    distances, and such a bridge counts only through the chord rule (between the two layers
+    of a hairpin it passes for neighbours with parallel lines: the review measured 50% of a
+    hairpin flipped when it counted through Hoppe's).  Pieces the graph leaves apart are
+    joined by their nearest points (:func:`_link_pieces`).  An unreliable point's normal is
+    replaced by the mean of its reliable neighbours' where the two differ by more than
+    ``ORIENT_APEX_DEG`` (at a sharp apex the flanks' bisector, as a mesh's vertex normal
+    there).  Measured (tests/scan/test_scan_io.py, docs/scan_accuracy.md): straight folds
+    with flanks 60-75 deg, spacing 0.3-0.6 mm, noise 0-0.15 mm: at least 99.1% of the points
+    beyond 2.5 spacings from the ridge on one side (open3d: 49-51%) but one case at 75 deg
+    (78%); 80 deg fails.
 
     Parameters
     ----------
@@ -373,18 +385,22 @@ def orient_normals(P: np.ndarray, N: np.ndarray, idx: np.ndarray, variation: np.
     Returns
     -------
     oriented : (n, 3) float ndarray
-        N with some rows negated, the unreliable points' replaced as above.
+        N with some rows negated, some unreliable points' replaced as above.
     piece : (n,) int ndarray
-        The connected piece of each point (its orientation is relative to the piece's).
+        The piece of each point in the tree (one piece unless :func:`_link_pieces` gave up).
     """
     import scipy.sparse as sp
     from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
     from scipy.spatial import cKDTree
 
     n, k = idx.shape
-    q = np.clip(1.0 - variation / ORIENT_VARIATION_MAX, 0.0, 1.0)
+    # reliability against the cloud's own flat parts (most of a sheet): noise alone raises
+    # the variation of a plane (0.03 at noise / spacing = 1/3), an apex's is 0.1-0.2
+    scale = max(ORIENT_VARIATION_MAX, ORIENT_VARIATION_NOISE * float(np.median(variation)))
+    q = np.clip(1.0 - variation / scale, 0.0, 1.0)
     good = q >= 0.5
     i, j = np.repeat(np.arange(n), k), idx.ravel()
+    bridge = np.zeros(len(i), bool)
     front = np.flatnonzero(good & np.any(~good[idx], axis=1))
     if len(front) > 1:
         kk = min(ORIENT_BRIDGE_K, len(front))
@@ -393,14 +409,17 @@ def orient_normals(P: np.ndarray, N: np.ndarray, idx: np.ndarray, variation: np.
         near = np.isfinite(dist)
         i = np.concatenate([i, np.repeat(front, kk)[near.ravel()]])
         j = np.concatenate([j, front[bi[near]]])
-    key = np.unique(np.minimum(i, j).astype(np.int64) * n + np.maximum(i, j))
-    key = key[key // n != key % n]
-    i, j = key // n, key % n
-    _, conf = _orient_rule(P, N, i, j)
+        bridge = np.concatenate([bridge, np.ones(int(near.sum()), bool)])
+    i, j, bridge = _unique_pairs(i, j, bridge, n)
+    _, conf, chord = _orient_rule(P, N, i, j)
+    # a bridge counts only as a chord across a fold: between two facing layers (a hairpin,
+    # a tight pleat) it is oblique enough to pass for neighbours with parallel normal lines
+    conf = np.where(bridge & ~chord, 0.0, conf)
     # where both ends are unreliable the tree still prefers the likelier pairs (a tight pleat
     # is unreliable throughout), after every reliable one
-    trust = ORIENT_TRUST_FLOOR + (1.0 - ORIENT_TRUST_FLOOR) * q[i] * q[j]
-    T = minimum_spanning_tree(sp.csr_matrix((1.0 - conf * trust + 1e-6, (i, j)), shape=(n, n)))
+    w = 1.0 - conf * (ORIENT_TRUST_FLOOR + (1.0 - ORIENT_TRUST_FLOOR) * q[i] * q[j]) + 1e-6
+    i, j, w = _link_pieces(P, N, q, i, j, w, n)
+    T = minimum_spanning_tree(sp.csr_matrix((w, (i, j)), shape=(n, n)))
     _, label = connected_components(T, directed=False)
     parent = np.arange(n)
     first = np.unique(label, return_index=True)[1]
@@ -416,14 +435,61 @@ def orient_normals(P: np.ndarray, N: np.ndarray, idx: np.ndarray, variation: np.
         flip ^= flip[up]
         up = up[up]
     out = np.where(flip[:, None], -N, N)
-    # an apex's PCA normal can lie across the fold: the mean of its reliable neighbours'
-    # oriented normals instead (the flanks' bisector, as a mesh's vertex normal there)
+    # an apex's PCA normal can lie across the fold: where it is more than ORIENT_APEX_DEG from
+    # the mean of its reliable neighbours' oriented normals, that mean instead (the flanks'
+    # bisector, as a mesh's vertex normal there); elsewhere the PCA normal stays
     bad = np.flatnonzero(~good)
     m = (out[idx[bad]] * good[idx[bad]][:, :, None]).sum(axis=1)
     norm = np.linalg.norm(m, axis=1)
     ok = norm > 1e-12
+    ok[ok] = np.abs(np.einsum("ij,ij->i", m[ok] / norm[ok, None], out[bad[ok]])) < math.cos(
+        math.radians(ORIENT_APEX_DEG))
     out[bad[ok]] = m[ok] / norm[ok, None]
     return out, label
+
+
+def _unique_pairs(i, j, flag, n):
+    """The pairs (i, j) once each as (min, max), without self-pairs; a pair given with and
+    without ``flag`` keeps False.  (A sort, not np.unique: 1.1 s against 0.03 s on 1.6M keys, the review measured.)"""
+    key = (np.minimum(i, j).astype(np.int64) * n + np.maximum(i, j)) * 2 + flag
+    key.sort()
+    first = np.ones(len(key), bool)
+    first[1:] = (key[1:] >> 1) != (key[:-1] >> 1)
+    key = key[first]
+    pair, flag = key >> 1, (key & 1).astype(bool)
+    i, j = pair // n, pair % n
+    keep = i != j
+    return i[keep], j[keep], flag[keep]
+
+
+def _link_pieces(P, N, q, i, j, w, n, max_query=200_000):
+    """Join the pieces the graph leaves apart by their nearest pairs of points (open3d
+    joined them through its spanning graph; a scan cut by an occlusion gap is two pieces of
+    one sheet), each weighted after every edge inside a piece, so the tree uses it only to
+    join.  Each piece is joined to its nearest other piece (searched from at most
+    ``max_query`` of the others' points), round after round until one piece is left."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    for _ in range(64):
+        n_pieces, label = connected_components(sp.csr_matrix((w, (i, j)), shape=(n, n)), directed=False)
+        if n_pieces < 2:
+            break
+        add_i, add_j = [], []
+        for p_ in range(n_pieces):
+            inside = np.flatnonzero(label == p_)
+            other = np.flatnonzero(label != p_)
+            other = other[:: max(1, len(other) // max_query)]
+            d, nn = cKDTree(P[inside]).query(P[other])
+            best = int(np.argmin(d))
+            add_i.append(int(inside[nn[best]]))
+            add_j.append(int(other[best]))
+        ai, aj = np.asarray(add_i), np.asarray(add_j)
+        _, conf, _ = _orient_rule(P, N, ai, aj)
+        i, j = np.concatenate([i, ai]), np.concatenate([j, aj])
+        w = np.concatenate([w, 2.0 - conf * q[ai] * q[aj] + 1e-6])
+    return i, j, w
 
 
 def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
@@ -435,8 +501,9 @@ def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
     cap-like surface, so that a sphere reads H = +1/R), which does not depend on the scan's
     pose.  Where that is undecided (a nearly flat sheet: sum of n.(p - centroid) below 1% of
     its sum of magnitudes) the normals point along the cloud's thinnest principal axis,
-    signed so that its largest component is positive.  Each piece the k-NN graph leaves
-    apart gets that global rule on its own.
+    signed so that its largest component is positive.  Pieces the k-NN graph leaves apart
+    are joined by their nearest points first (one orientation for a scan cut by a gap); a
+    piece left over gets that global rule on its own.
 
     Until 2026-12-13 the sign followed the thinnest principal axis alone, whose SVD sign
     is arbitrary: the same sphere or dome came out H > 0 or H < 0 with the pose (outside

@@ -127,7 +127,7 @@ def test_point_cloud_of_a_sharp_fold(tmp_path, capsys, seed):
     normals were oriented by open3d's propagation ("no trustworthy central crease: the
     ridges found are not folds (largest median bend -35.9 / -34.9 deg)": half the sheet's
     normals flipped across the fold); with the chord rule (scan.io.orient_normals) R within
-    2% and every crease point within 0.3 mm (measured: +0.53 / -0.33%, 0.21 / 0.24 mm)."""
+    2% and every crease point within 0.3 mm (measured: -0.01 / +0.06%, 0.24 / 0.22 mm)."""
     from scan.synthetic import accordion_scan
 
     A = accordion_scan(R=70.0, N=5, w=12.0, l=30.0, spacing=0.5, noise=0.05, flank_deg=66.0, pleat=0.15,

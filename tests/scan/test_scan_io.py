@@ -193,3 +193,47 @@ def test_point_cloud_normals_keep_one_side_across_a_sharp_fold(flank_deg, spacin
     far = np.abs(u) > 2.5 * spacing
     same = np.einsum("ij,ij->i", N, up)[far] > 0
     assert max(same.mean(), 1.0 - same.mean()) > 0.99
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.05])
+def test_point_cloud_normals_of_a_hairpin(noise):
+    """Two layers 1.5 mm apart (3 spacings) joined by a half cylinder: every normal on the
+    sheet's one side.  With the bridges across apexes counted through Hoppe's rule (the
+    first version of scan.io.orient_normals) half the sheet flipped (the review: 49-50%);
+    open3d's propagation and the present rule: none."""
+    from scan.io import estimate_normals
+
+    h, r = 0.5, 0.75
+    xs, ys = np.arange(0.0, 20.0, h), np.arange(0.0, 20.0, h)
+    X, Y = np.meshgrid(xs, ys)
+    flat = [np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, s * r)]) for s in (1, -1)]
+    th = np.linspace(np.pi / 2, 3 * np.pi / 2, int(round(np.pi * r / h)) + 1)[1:-1]
+    Xb, Tb = np.meshgrid(xs, th)
+    bend = np.column_stack([Xb.ravel(), r * np.cos(Tb.ravel()), r * np.sin(Tb.ravel())])
+    P = np.vstack(flat + [bend])
+    T = np.vstack([np.tile([0.0, 0, 1], (X.size, 1)), np.tile([0.0, 0, -1], (X.size, 1)),
+                   np.column_stack([np.zeros(Xb.size), np.cos(Tb.ravel()), np.sin(Tb.ravel())])])
+    rng = np.random.default_rng(5)
+    Q = _rotation(rng)
+    N = estimate_normals((P + rng.normal(0.0, noise, P.shape)) @ Q.T) @ Q
+    out = np.einsum("ij,ij->i", N, T) > 0
+    assert out.all() or not out.any()
+
+
+def test_point_cloud_normals_of_a_sheet_in_two_pieces():
+    """A saddle cut in two by a 5 mm gap: one orientation for both pieces.  With each piece
+    signed on its own (the first version of scan.io.orient_normals) the two came out on
+    opposite sides (the review); the pieces are now joined by their nearest points."""
+    from scan.io import estimate_normals
+
+    x, y = np.meshgrid(np.arange(-30.0, 30.0, 0.8), np.arange(-30.0, 30.0, 0.8), indexing="ij")
+    x, y = x.ravel(), y.ravel()
+    keep = np.abs(x - 10.0) > 2.5
+    x, y = x[keep], y[keep]
+    a = 30.0
+    P = np.column_stack([x, y, (x * x - y * y) / (2 * a)])
+    T = np.column_stack([-x / a, y / a, np.ones_like(x)])
+    Q = _rotation(np.random.default_rng(6))
+    N = estimate_normals(P @ Q.T) @ Q
+    out = np.einsum("ij,ij->i", N, T) > 0
+    assert out.all() or not out.any()
