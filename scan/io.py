@@ -316,7 +316,8 @@ ORIENT_BRIDGE_K = 48
 ORIENT_BRIDGE_REACH = 3.0
 #: The least weight of an edge's confidence where both its ends are unreliable.
 ORIENT_TRUST_FLOOR = 0.1
-_APEX_MEAN = True
+#: Pieces are joined (:func:`_link_pieces`) up to this many; more are signed each on its own.
+ORIENT_LINK_MAX_PIECES = 64
 
 
 def _orient_rule(P, N, i, j):
@@ -467,14 +468,16 @@ def _link_pieces(P, N, q, i, j, w, n, max_query=200_000):
     joined them through its spanning graph; a scan cut by an occlusion gap is two pieces of
     one sheet), each weighted after every edge inside a piece, so the tree uses it only to
     join.  Each piece is joined to its nearest other piece (searched from at most
-    ``max_query`` of the others' points), round after round until one piece is left."""
+    ``max_query`` of the others' points), round after round until one piece is left; with
+    more than ``ORIENT_LINK_MAX_PIECES`` (a cloud of scattered bits; the scans' cleaning
+    keeps at most ~50 pieces of 2% each) they are left apart."""
     import scipy.sparse as sp
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
 
-    for _ in range(64):
+    for _ in range(64):  # Boruvka's rounds: the pieces at least halve in each
         n_pieces, label = connected_components(sp.csr_matrix((w, (i, j)), shape=(n, n)), directed=False)
-        if n_pieces < 2:
+        if n_pieces < 2 or n_pieces > ORIENT_LINK_MAX_PIECES:  # one search per piece and round
             break
         add_i, add_j = [], []
         for p_ in range(n_pieces):
