@@ -61,7 +61,9 @@ def sharp_report(rows_, clouds) -> str:
                   provenance="Every scan's pattern and scan settings drawn at random (module docstring); the "
                              "set was drawn to measure the flank-extent change of 2026-12-15 "
                              "(docs/scan_accuracy.md, \"Sharp central folds\"), whose cause was found on other "
-                             "scans.")
+                             "scans." + (" The point-cloud normal orientation's apex mean and its 45 deg gate "
+                                         "(scan.io.orient_normals) were chosen on these clouds, so they are not "
+                                         "held out for it." if clouds else ""))
 
 
 def main_(argv=None):
