@@ -58,8 +58,8 @@ MAX_GAP = 3.0
 TIE_REL = 1e-9
 #: Smallest bend between the two flanks of a crease cross-section, degrees.
 MIN_FOLD_DEG = 10.0
-#: A flank in a cross-section needs this many points, their distances from the section's
-#: centre spread over this fraction of the scale (near holes and the sheet's ends the slab
+#: A flank in a cross-section needs this many points, the ones its line fit keeps spread
+#: along the fitted line over this fraction of the scale (near holes and the sheet's ends the slab
 #: is cut and the apex gets noisy).
 MIN_FLANK_POINTS = 10
 MIN_FLANK_EXTENT = 0.4
@@ -493,8 +493,9 @@ def _cross_section(P_all, tree_all, p, t, up, rho, spacing):
         # the flank's extent along its fitted line, over the points the fit kept: across the
         # fold a flank 65 deg below the plane normal to `up` spans only cos 65 = 0.42 of its
         # length (the sections of sharp folds failed), and the distances from the section's
-        # centre, used next, counted points off the flank (one outlier spike, another layer
-        # below): docs/scan_accuracy.md, "Sharp central folds"
+        # centre, used before, counted points off the flank (one outlier spike); a second
+        # layer with more points than the flank still pulls the fit: docs/scan_accuracy.md,
+        # "Sharp central folds"
         if np.ptp(A[keep, 0]) * math.hypot(1.0, coef[0]) < MIN_FLANK_EXTENT * rho:
             return None, math.nan, math.nan, math.nan
         lines.append((coef, float(np.sqrt(np.mean(r * r)))))
