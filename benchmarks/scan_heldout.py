@@ -136,7 +136,10 @@ def summary(rows) -> dict:
 
 HELDOUT_PROVENANCE = ("Every scan's pattern and scan settings drawn at random (module docstring), none used "
                       "to develop the tool until 2026-12-15, when the crease's worst points on 11 of the "
-                      "simulated states were looked into (docs/scan_accuracy.md).")
+                      "simulated states were looked into, and then (twenty-first session) the whole set "
+                      "chose among ways to treat failed cross-sections next to the junctions: the rule "
+                      "adopted was measured on these rows, so they no longer hold it out "
+                      "(docs/scan_accuracy.md, \"Failed sections at the junctions\").")
 
 
 def report(rows, title="analyze-scan on held-out scans (random parameters)",

@@ -964,6 +964,65 @@ def _sections(S: _Surface, tr: np.ndarray, up_of):
     return tr, pts, bends, rms, ok
 
 
+# a run of failed re-sections this short (supports), with successful ones either side and
+# at least END_KEEP supports from either end, whose sections found an apex, is bridged
+MAX_BRIDGED_GAP = 1.5
+END_KEEP = 1.0
+
+
+def _drop_bridged(tr, pts, ok, rho):
+    """The re-sectioned crease: the apexes where a section succeeded, the trace's points
+    where it failed - except runs of failures to bridge, which are dropped.
+
+    A run is bridged (its neighbours' chord stands in for it after the even resampling)
+    when it is at most ``MAX_BRIDGED_GAP`` supports long, has two successful sections within
+    half a support on either side, lies ``END_KEEP`` supports or more from both ends, and at
+    least half its sections found an apex that then failed the bend or flank-fit test: the
+    sections 1-3 mm before a junction fit its second fold (``_sections``' rms test), and the
+    continued trace they would keep can run 0.6 mm off the crease there (held-out simulated
+    state 13, scan 0, before its first junction: the crease 0.37 -> 0.24 mm off).  Runs
+    without apexes (a hole on the crease) keep the trace's points: a chord across a hole
+    biased R on a strongly curved crease (held-out idealised seed 47, N=3 R=19.8 mm: +1.17 ->
+    +2.12%).  So do the ends, where the continuation onto an end face is all there is
+    (docs/scan_accuracy.md, "Failed sections at the junctions").
+
+    Parameters
+    ----------
+    tr, pts : (n, 3) float ndarray, mm
+        The trace's points and the apexes found there (NaN rows where none was).
+    ok : (n,) bool ndarray
+        The sections that passed.
+    rho : float, mm
+        Support.
+
+    Returns
+    -------
+    (m, 3) float ndarray, m <= n, in the trace's order.
+    """
+    out = np.where(ok[:, None], pts, tr)
+    s = arc_length(tr)
+    found = np.all(np.isfinite(pts), axis=1)
+    keep = np.ones(len(tr), bool)
+    n = len(tr)
+    i = 0
+    while i < n:
+        if ok[i]:
+            i += 1
+            continue
+        j = i
+        while j < n and not ok[j]:
+            j += 1
+        if (i > 0 and j < n and s[j] - s[i - 1] <= MAX_BRIDGED_GAP * rho
+                and s[i - 1] >= END_KEEP * rho and s[-1] - s[j] >= END_KEEP * rho
+                and 2 * found[i:j].sum() >= j - i):
+            left = ok & (s >= s[i - 1] - 0.5 * rho) & (s <= s[i - 1])
+            right = ok & (s <= s[j] + 0.5 * rho) & (s >= s[j])
+            if left.sum() >= 2 and right.sum() >= 2:
+                keep[i:j] = False
+        i = j
+    return out[keep]
+
+
 def _refine_trace(S: _Surface, tr: np.ndarray, sign: int, failures: list):
     """A raw trace -> (score, sign, trace, points, length, bends, rms, ok), or None (too
     few folded cross-sections: their median bend goes to ``failures``; or it turned onto a
@@ -989,9 +1048,10 @@ def _refine_trace(S: _Surface, tr: np.ndarray, sign: int, failures: list):
         # section the continued crease again as densely as the trace, along its own
         # tangents; where a section fails (junctions, the sheet's ends) the continuation's
         # point stays (dropping the failures took the end faces off again: simulated N=9
-        # l=100 scans, which turn by 25 deg at their last junctions)
+        # l=100 scans, which turn by 25 deg at their last junctions) - but short runs of
+        # failures next to a junction are bridged (_drop_bridged)
         tr2, pts2, bends2, rms2, ok2 = _sections(S, full, up_of)
-        full = _despike(np.where(ok2[:, None], pts2, tr2), S.spacing)
+        full = _despike(_drop_bridged(tr2, pts2, ok2, S.rho), S.spacing)
         tr, bends, rms, ok = tr2, bends2, rms2, ok2
     length = float(np.linalg.norm(np.diff(full, axis=0), axis=1).sum())
     if _max_turn_deg(full, S.rho) > MAX_TRACE_TURN_DEG:
