@@ -964,8 +964,9 @@ def _sections(S: _Surface, tr: np.ndarray, up_of):
     return tr, pts, bends, rms, ok
 
 
-# a run of failed re-sections this short (supports), with successful ones either side and
-# at least END_KEEP supports from either end, whose sections found an apex, is bridged
+# a run of failed re-sections is bridged when the successes either side of it lie at most
+# MAX_BRIDGED_GAP supports apart and END_KEEP supports or more from either end, and at least
+# half of its sections found an apex (_drop_bridged)
 MAX_BRIDGED_GAP = 1.5
 END_KEEP = 1.0
 
@@ -975,16 +976,21 @@ def _drop_bridged(tr, pts, ok, rho):
     where it failed - except runs of failures to bridge, which are dropped.
 
     A run is bridged (its neighbours' chord stands in for it after the even resampling)
-    when it is at most ``MAX_BRIDGED_GAP`` supports long, has two successful sections within
-    half a support on either side, lies ``END_KEEP`` supports or more from both ends, and at
-    least half its sections found an apex that then failed the bend or flank-fit test: the
-    sections 1-3 mm before a junction fit its second fold (``_sections``' rms test), and the
+    when the successful sections either side of it are at most ``MAX_BRIDGED_GAP`` supports
+    apart along the trace, there are two successes within half a support on either side,
+    those either side lie ``END_KEEP`` supports or more from both ends, and at least half its
+    sections found an apex that then failed the bend or flank-fit test.  Nothing here knows
+    where the junctions are, but that is where such runs come from: the sections 1-3 mm
+    before a junction fit its second fold (``_sections``' rms test), and the
     continued trace they would keep can run 0.6 mm off the crease there (held-out simulated
     state 13, scan 0, before its first junction: the crease 0.37 -> 0.24 mm off).  Runs
     without apexes (a hole on the crease) keep the trace's points: a chord across a hole
     biased R on a strongly curved crease (held-out idealised seed 47, N=3 R=19.8 mm: +1.17 ->
     +2.12%).  So do the ends, where the continuation onto an end face is all there is
-    (docs/scan_accuracy.md, "Failed sections at the junctions").
+    (docs/scan_accuracy.md, "Failed sections at the junctions").  (A trace that was not
+    continued is not sectioned again: its failed sections, holes included, are simply left
+    out, ``_refine_trace``.)  The later despiking may still remove a success beside a bridged
+    run, so the chord can end up longer than ``MAX_BRIDGED_GAP`` supports.
 
     Parameters
     ----------
@@ -1049,7 +1055,8 @@ def _refine_trace(S: _Surface, tr: np.ndarray, sign: int, failures: list):
         # tangents; where a section fails (junctions, the sheet's ends) the continuation's
         # point stays (dropping the failures took the end faces off again: simulated N=9
         # l=100 scans, which turn by 25 deg at their last junctions) - but short runs of
-        # failures next to a junction are bridged (_drop_bridged)
+        # sections that found an apex and failed (typically beside a junction) are bridged
+        # (_drop_bridged)
         tr2, pts2, bends2, rms2, ok2 = _sections(S, full, up_of)
         full = _despike(_drop_bridged(tr2, pts2, ok2, S.rho), S.spacing)
         tr, bends, rms, ok = tr2, bends2, rms2, ok2

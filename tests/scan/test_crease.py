@@ -248,38 +248,48 @@ def test_trim_ends_drops_apexes_pulled_off_the_crease_and_keeps_a_turning_end():
 
 def test_short_runs_of_failed_sections_are_bridged_and_long_ones_keep_the_trace():
     """Re-sectioning a continued crease (scan.crease._drop_bridged): a run of failed sections
-    shorter than MAX_BRIDGED_GAP supports, with successful ones either side, whose sections
-    found an apex but failed the flank-fit test (a junction's second fold) is dropped, so
-    that the neighbours bridge it, instead of keeping the trace's points, which can run 0.6
-    mm off the crease there (held-out simulated state 13, scan 0, before its first
-    junction).  Kept: a run whose sections found no apex (a hole on the crease: a chord
-    across it biases R on a strongly curved crease, held-out idealised seed 47), a longer
-    run, a run within END_KEEP supports of an end, and the failures past the last success
-    (the continuation onto an end face)."""
+    whose successful neighbours lie at most MAX_BRIDGED_GAP supports apart, with two successes
+    either side, and at least half of whose sections found an apex that failed the
+    flank-fit test (a junction's second fold), is dropped, so that the neighbours bridge it,
+    instead of keeping the trace's points, which can run 0.6 mm off the crease there
+    (held-out simulated state 13, scan 0, before its first junction).  Kept: a run whose
+    sections found no apex (a hole on the crease: a chord across it biases R on a strongly
+    curved crease, held-out idealised seed 47), a longer run, a run split by a single
+    success (either half short enough, but one success on one side), a run within END_KEEP
+    supports of either end, and the failures at either end (the continuation onto an end
+    face).  Every kept run here would be dropped without the condition that keeps it."""
     from scan.crease import END_KEEP, MAX_BRIDGED_GAP, _drop_bridged
 
     rho, step = 4.0, 0.5
-    s = np.arange(0.0, 80.0 + step / 2, step)
-    truth = np.column_stack([s, 0.002 * (s - 40.0) ** 2, np.zeros_like(s)])
+    s = np.arange(0.0, 120.0 + step / 2, step)
+    truth = np.column_stack([s, 0.002 * (s - 60.0) ** 2, np.zeros_like(s)])
     trace = truth + [0.0, 0.0, 0.6]
     apexes = truth.copy()
     ok = np.ones(len(s), bool)
     gap = 0.8 * MAX_BRIDGED_GAP * rho
-    junction = (s > 20.0) & (s < 20.0 + gap)
-    apexes[junction] += [0.0, 1.0, 0.0]  # found, pulled off, failed
-    hole = (s > 30.0) & (s < 30.0 + gap)
-    apexes[hole] = np.nan
-    long_ = (s > 45.0) & (s < 45.0 + 1.6 * MAX_BRIDGED_GAP * rho)
-    apexes[long_] += [0.0, 1.0, 0.0]
-    # one success inside the long run: either half is short enough to bridge, but has a
-    # single success on one side, not the two needed
-    lone = np.flatnonzero(long_)[len(np.flatnonzero(long_)) // 2]
-    near_end = (s > 80.0 - 0.9 * END_KEEP * rho - 1.0) & (s < 80.0 - 0.9 * END_KEEP * rho)
-    apexes[near_end] += [0.0, 1.0, 0.0]
-    end = s > 79.0
-    ok[junction | hole | long_ | near_end | end] = False
+    pulled = [0.0, 1.0, 0.0]  # found, pulled off the crease, failed
+
+    def run(lo, hi, found=True):
+        m = (s > lo) & (s < hi)
+        ok[m] = False
+        if found:
+            apexes[m] += pulled
+        else:
+            apexes[m] = np.nan
+        return m
+
+    start = run(-1.0, 1.2)  # the first sections: no success before them
+    near_start = run(0.9 * END_KEEP * rho - 1.0, 0.9 * END_KEEP * rho)
+    junction = run(20.0, 20.0 + gap)
+    hole = run(30.0, 30.0 + gap, found=False)
+    longer = run(40.0, 40.0 + 1.3 * MAX_BRIDGED_GAP * rho)
+    split = run(60.0, 60.0 + 1.6 * MAX_BRIDGED_GAP * rho)
+    lone = np.flatnonzero(split)[len(np.flatnonzero(split)) // 2]
     ok[lone] = True
     apexes[lone] = truth[lone]
+    near_end = run(120.0 - 0.9 * END_KEEP * rho - 1.0, 120.0 - 0.9 * END_KEEP * rho)
+    end = run(119.0, 121.0)
+    assert start[0] and end[-1] and all(m.sum() >= 2 for m in (near_start, junction, hole, longer, split, near_end))
     out = _drop_bridged(trace, apexes, ok, rho)
     kept = ~junction
     assert len(out) == kept.sum()

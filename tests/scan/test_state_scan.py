@@ -334,33 +334,32 @@ def test_a_half_transverse_crease_is_never_measured_as_the_central_one(tmp_path,
 HELDOUT13 = "heldout13_N9_l23.17_w17.56_psi94.7_2026-12-15"
 
 
-@pytest.mark.parametrize("bridged", [True, False])
-def test_failed_sections_before_a_junction_are_bridged(tmp_path, capsys, monkeypatch, bridged):
+def test_failed_sections_before_a_junction_are_bridged(tmp_path, capsys, monkeypatch):
     """Held-out simulated state 13 of ``benchmarks/scan_heldout.py`` (N=9 l=23.17 w=17.56
     Psi0=94.7, stored with the code of 2026-12-15 by its ``truth_state(..., "medium",
     h_mm=w / 1.5)``, with its scan 0's spacing and noise), scanned as that benchmark does
     (rng 1300): the re-sections 1-3 mm before the first junction fail (the junction's second
     fold) where the continued trace runs 0.6 mm off the crease.  Kept, those trace points put
-    the crease 0.37 mm off there; dropped and bridged by their neighbours
-    (``scan.crease._drop_bridged``), every point is within 0.3 mm (0.235 mm measured) and R
-    within 0.1% as before."""
+    the crease 0.374 mm off there; dropped and bridged by their neighbours
+    (``scan.crease._drop_bridged``), every point is within 0.3 mm (0.235 mm measured), at
+    least 0.08 mm better than with them kept, and R within 0.2% either way."""
     import scan.crease as sc
 
     z = np.load(DATA / f"state_{HELDOUT13}.npz")
     S = stored_state(HELDOUT13)
     N, w, l = int(z["N"]), float(z["w"]), float(z["l"])
-    if not bridged:
-        monkeypatch.setattr(sc, "_drop_bridged", lambda tr, pts, ok, rho: np.where(ok[:, None], pts, tr))
     A = scan_of_state(S.vertices, S.faces, S.rest_vertices, S.crease, N, w, l, spacing=float(z["spacing"]),
                       noise=float(z["noise"]), rng=np.random.default_rng(1300))
     path = tmp_path / "state_scan.ply"
     trimesh.Trimesh(A.vertices, A.faces, process=False).export(path)
-    code = main([str(path), "--N", str(N), "--w-mm", f"{w:g}", "--l-mm", f"{l:g}", "--json", "--quiet"])
-    r = json.loads(capsys.readouterr().out)
-    assert code == 0
-    assert r["R_mm"] == pytest.approx(A.R, rel=0.002)
-    d = crease_distances(A, r)
-    if bridged:
-        assert d.max() < 0.3
-    else:
-        assert d.max() > 0.3
+    worst = {}
+    for bridged in (True, False):
+        if not bridged:
+            monkeypatch.setattr(sc, "_drop_bridged", lambda tr, pts, ok, rho: np.where(ok[:, None], pts, tr))
+        code = main([str(path), "--N", str(N), "--w-mm", f"{w:g}", "--l-mm", f"{l:g}", "--json", "--quiet"])
+        r = json.loads(capsys.readouterr().out)
+        assert code == 0
+        assert r["R_mm"] == pytest.approx(A.R, rel=0.002)
+        worst[bridged] = crease_distances(A, r).max()
+    assert worst[True] < 0.3
+    assert worst[True] < worst[False] - 0.08
