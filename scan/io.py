@@ -531,16 +531,13 @@ def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
     axis = np.linalg.svd(c[:: max(1, len(P) // 20000)], full_matrices=False)[2][-1]
     axis = axis if axis[np.argmax(np.abs(axis))] > 0 else -axis
     N, piece = orient_normals(c, nrm, idx, variation)
+    # each piece's sign from its sums (one pass over the points, however many pieces)
     radial = np.einsum("ij,ij->i", N, c)
-    for p_ in np.unique(piece):
-        m = piece == p_
-        r = radial[m]
-        if abs(r.sum()) > 0.01 * np.abs(r).sum():
-            s = 1.0 if r.sum() > 0 else -1.0
-        else:
-            s = 1.0 if np.sum(N[m] @ axis) >= 0 else -1.0
-        N[m] *= s
-    return N
+    r_sum = np.bincount(piece, radial)
+    by_axis = np.bincount(piece, N @ axis)
+    sign = np.where(np.abs(r_sum) > 0.01 * np.bincount(piece, np.abs(radial)),
+                    np.where(r_sum > 0, 1.0, -1.0), np.where(by_axis >= 0, 1.0, -1.0))
+    return N * sign[piece][:, None]
 
 
 def clean_scan(raw: RawScan, *, outlier_z: float = OUTLIER_Z, outlier_k: int = OUTLIER_K,
